@@ -1,0 +1,103 @@
+"""The ``sphref`` command: ``run``, ``scenes`` (and the commands of later modules).
+
+Exit status: 0 on success, 2 for bad input (with a one-line error naming the problem), 3 when a run
+stops because a non-finite value appeared (its files up to then are kept).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from sphref import io, plot
+from sphref.scene import BUILTIN_SCENES, SceneError, builtin_scene_text, load_scene
+from sphref.simulation import SimulationError, run
+
+EXIT_BAD_INPUT = 2
+EXIT_RUN_FAILED = 3
+
+
+def _print_summary(summary, out_dir):
+    print(f"scene {summary['scene']}: {summary['n_particles']} particles, {summary['n_steps']} steps to "
+          f"t = {summary['time'] * 1e3:.2f} ms in {summary['wall_time_s']:.1f} s "
+          f"({summary['us_per_particle_step']:.2f} us per particle-step)")
+    if "projectile" in summary:
+        cor = summary["coefficient_of_restitution"]
+        if summary["separated"]:
+            print(f"  coefficient of restitution  {cor:.3f}  (projectile left contact at "
+                  f"{summary['last_contact_time'] * 1e3:.2f} ms)")
+        else:
+            print("  coefficient of restitution  none: the projectile has not separated")
+    strains = ", ".join(f"{k} {v:.3f}" for k, v in summary["max_plastic_strain"].items() if k != "overall")
+    print(f"  maximum plastic strain      {strains}")
+    energy = summary["energy"]
+    print(f"  energy residual             {100 * energy['residual_fraction']:+.2f} % of the initial energy "
+          f"(viscous work {100 * energy['viscous_work'] / energy['initial']:.1f} %, "
+          f"plastic work {100 * energy['plastic_work'] / energy['initial']:.1f} %)")
+    print(f"  wrote {out_dir}/: scene.toml history.csv summary.json snapshots/ frames.png plastic_strain.png")
+
+
+def command_run(args):
+    scene = load_scene(args.scene, args.set)
+    out_dir = Path(args.out or Path("runs") / scene.name)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for old in io.list_snapshots(out_dir / "snapshots"):
+        old.unlink()  # snapshots of an earlier run in this directory would mix with this run's
+    io.write_atomic(out_dir / "scene.toml", scene.to_toml())
+    failure = None
+    try:
+        result = run(scene, out_dir=out_dir, progress=not args.quiet)
+        history, summary = result.history, result.summary
+    except SimulationError as error:
+        failure = error
+        history = io.read_history(out_dir / "history.csv")
+    snapshots = [io.read_snapshot(p) for p in io.list_snapshots(out_dir / "snapshots")]
+    body_names = [str(n) for n in snapshots[0]["body_names"]]
+    plot.plot_snapshots(snapshots, scene.simulation.resolution, out_dir / "frames.png", title=scene.name)
+    plot.plot_plastic_strain_history(history, body_names, out_dir / "plastic_strain.png", title=scene.name)
+    if failure:
+        print(f"sphref: run stopped: {failure}; files written up to then are in {out_dir}/", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    _print_summary(summary, out_dir)
+    return 0
+
+
+def command_scenes(args):
+    for name in BUILTIN_SCENES:
+        scene = load_scene(name)
+        print(f"{name:20s} {scene.description.split('. ')[0]}.")
+    print("\nShow one in full with `sphref scenes --show NAME`; copy it to a .toml file to make your own.")
+    if args.show:
+        print()
+        print(builtin_scene_text(args.show))
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog="sphref", description="SPH elastoplastic solids after Cleary (2009)")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    run_parser = commands.add_parser("run", help="run a built-in scene or a scene TOML file")
+    run_parser.add_argument("scene", help=f"built-in scene ({', '.join(BUILTIN_SCENES)}) or a .toml file")
+    run_parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                            help="override a scene value, e.g. materials.projectile.yield_stress=5e6")
+    run_parser.add_argument("--out", help="output directory (default runs/SCENE_NAME)")
+    run_parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    run_parser.set_defaults(handler=command_run)
+
+    scenes_parser = commands.add_parser("scenes", help="list the built-in scenes")
+    scenes_parser.add_argument("--show", choices=BUILTIN_SCENES, help="print one scene's TOML")
+    scenes_parser.set_defaults(handler=command_scenes)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except SceneError as error:
+        print(f"sphref: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

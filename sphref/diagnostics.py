@@ -1,0 +1,52 @@
+"""Diagnostics of a run: centre-of-mass velocity, coefficient of restitution, plastic strain, energy.
+
+The coefficient of restitution is the paper's (Sec. 4.1): "the ratio of the post-collisional speed to
+the pre-collision speed of the projectile", with speeds of the projectile's centre of mass. The energy
+ledger (per unit depth in plane strain) splits the initial energy into kinetic energy, stored elastic
+energy, the work of the return mapping and of the artificial viscosity; what is left is the residual
+that the time integration leaves.
+"""
+
+import numpy as np
+
+
+def centre_of_mass_velocity(particles, mask):
+    """Mass-weighted mean velocity of the particles in ``mask``, (d,)."""
+    m = particles.m[mask]
+    return m @ particles.v[mask] / m.sum()
+
+
+def coefficient_of_restitution(velocity_before, velocity_after):
+    """|v_after| / |v_before| of the projectile's centre of mass (Cleary 2009, Sec. 4.1)."""
+    return float(np.linalg.norm(velocity_after) / np.linalg.norm(velocity_before))
+
+
+def max_plastic_strain(particles, mask):
+    """Largest cumulative equivalent plastic strain eps_p among ``mask`` (0 for an empty mask)."""
+    return float(particles.eps_p[mask].max(initial=0.0))
+
+
+def kinetic_energy(particles):
+    """sum_a m_a |v_a|^2 / 2."""
+    return float(0.5 * np.sum(particles.m * np.einsum("nk,nk->n", particles.v, particles.v)))
+
+
+def elastic_energy(particles):
+    """Stored elastic energy of the linear equation of state (10) plus the deviatoric part.
+
+    .. math:: E_{el} = \\sum_a m_a \\left[c_0^2 \\left(\\ln\\frac{\\rho_a}{\\rho_0} + \\frac{\\rho_0}{\\rho_a} - 1\\right)
+              + \\frac{S_a : S_a}{4 G \\rho_a}\\right]
+
+    The first term is int P / rho^2 d rho with P = c_0^2 (rho - rho_0); the second is the shear
+    strain energy S:S / (4G) per unit volume, times the particle volume m / rho.
+    """
+    p = particles
+    volumetric = p.c0**2 * (np.log(p.rho / p.rho0) + p.rho0 / p.rho - 1.0)
+    deviatoric = np.einsum("nij,nij->n", p.S, p.S) / (4.0 * p.G * p.rho)
+    return float(np.sum(p.m * (volumetric + deviatoric)))
+
+
+def in_contact(pairs, body_id, body):
+    """True if any pair joins a particle of body ``body_id`` to a particle of another body."""
+    cross = ~pairs.same_body & pairs.interacting
+    return bool(np.any(body[pairs.i[cross]] == body_id) or np.any(body[pairs.j[cross]] == body_id))

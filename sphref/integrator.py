@@ -1,0 +1,159 @@
+"""The SPH solution process of Cleary (2009) Sec. 2.3: rates, time step and Improved Euler step.
+
+One force evaluation (:func:`evaluate_rates`) is the ordered list of Sec. 2.3: density and deviatoric
+stress are given (by the integrator, from Eqs. (3) and (7)); Eq. (10) gives the pressure; the
+plasticity limiting of Eqs. (12)-(16) has already been applied to S by the integrator; Eq. (5) forms
+sigma; Eq. (6) gives the acceleration; Eqs. (3) and (7)-(9) give the rates of density and S.
+
+The integrator is the second-order Improved Euler predictor-corrector (Heun's method). Plasticity
+inside it follows DESIGN.md item 7: the predicted S is returned to the yield surface provisionally
+(the plastic history is not touched), and eps_p and sigma_y are committed once per step, from the
+corrected S. Every stored S is therefore on or inside the yield surface.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sphref import equations
+from sphref.kernel import kernel
+from sphref.neighbours import Pairs
+from sphref.plasticity import radial_return
+
+
+@dataclass(frozen=True)
+class RateSettings:
+    """The constants of a force evaluation, taken from a scene's [simulation] table."""
+
+    alpha: float  # linear artificial viscosity coefficient
+    beta: float  # quadratic artificial viscosity coefficient
+    gravity: np.ndarray  # body force g, (d,)
+    artificial_stress_epsilon: float | None  # Gray et al. (2001) epsilon; None: no artificial stress
+    artificial_stress_exponent: float  # n in f_ab^n
+    W_dx: float  # W(dx, h), the denominator of f_ab
+
+    @classmethod
+    def from_scene(cls, simulation, particles):
+        return cls(
+            alpha=simulation.alpha,
+            beta=simulation.beta,
+            gravity=np.asarray(simulation.gravity, dtype=float),
+            artificial_stress_epsilon=simulation.artificial_stress_epsilon if simulation.artificial_stress else None,
+            artificial_stress_exponent=simulation.artificial_stress_exponent,
+            W_dx=float(kernel(particles.dx, particles.h, particles.dim)),
+        )
+
+
+@dataclass
+class Rates:
+    """Time derivatives of the state at one instant, and what was computed on the way."""
+
+    dvdt: np.ndarray  # (N, d) acceleration, Eq. (6)
+    drhodt: np.ndarray  # (N,) density rate, Eq. (3)
+    dSdt: np.ndarray  # (N, 3, 3) deviatoric stress rate, Eq. (7)
+    viscous_power: float  # rate of kinetic energy removed by Pi_ab (>= 0)
+    artificial_stress_power: float  # rate of work done on the particles by the artificial stress
+    pairs: Pairs  # the pair list of this evaluation
+
+
+def evaluate_rates(particles, x, v, rho, S, settings, neighbours):
+    """All rates at state (x, v, rho, S); S must already be plastically limited (Sec. 2.3).
+
+    ``neighbours`` is a :class:`sphref.neighbours.NeighbourList` for these particles.
+    """
+    p = particles
+    pairs = neighbours.pairs(x)
+    v_ab = equations.pair_velocity(pairs, v)
+    P = equations.pressure(rho, p.rho0, p.c0)  # Eq. (10)
+    sigma = equations.stress_tensor(P, S)  # Eq. (5)
+    Pi = equations.artificial_viscosity(pairs, v_ab, rho, p.c0, p.h, settings.alpha, settings.beta)
+    artificial_stress_term = None
+    if settings.artificial_stress_epsilon is not None:
+        R = equations.artificial_stress(sigma, rho, settings.artificial_stress_epsilon, p.dim)
+        artificial_stress_term = equations.artificial_stress_pair_term(
+            pairs, R, settings.W_dx, settings.artificial_stress_exponent
+        )
+    dvdt = equations.acceleration(pairs, p.m, rho, sigma, P, Pi, settings.gravity, artificial_stress_term)  # Eq. (6)
+    dvdt[p.fixed] = 0.0  # Sec. 3: the wall's end rows keep zero velocity
+    drhodt = equations.density_rate(pairs, p.m, v_ab)  # Eq. (3)
+    L = equations.velocity_gradient(pairs, p.m, v_ab, rho)
+    dSdt = equations.deviatoric_stress_rate(  # Eq. (7)
+        S, equations.strain_rate(L), equations.rotation_rate(L), p.G  # Eqs. (8), (9)
+    )
+    viscous_power = equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi)
+    artificial_stress_power = 0.0
+    if artificial_stress_term is not None:
+        artificial_stress_power = equations.artificial_stress_power(pairs, p.m, v_ab, artificial_stress_term)
+    return Rates(dvdt=dvdt, drhodt=drhodt, dSdt=dSdt, viscous_power=viscous_power,
+                 artificial_stress_power=artificial_stress_power, pairs=pairs)
+
+
+def time_step(particles, rates, cfl):
+    """Stable explicit time step: dt = C min(h / max_a(c_L,a + |v_a|), sqrt(h / max_a |dv_a/dt|)).
+
+    The first bound is the acoustic (Courant) condition with the longitudinal wave speed
+    c_L = sqrt((K + 4G/3)/rho_0), the fastest signal in an elastic solid (the paper's c_0 = sqrt(K/rho_0)
+    underestimates it); the second is Monaghan's force condition. The paper states neither.
+    """
+    p = particles
+    speed = np.sqrt(np.einsum("nk,nk->n", p.v, p.v))
+    dt_acoustic = p.h / np.max(p.c_L + speed)
+    a_max = np.sqrt(np.max(np.einsum("nk,nk->n", rates.dvdt, rates.dvdt)))
+    dt_force = np.sqrt(p.h / a_max) if a_max > 0 else np.inf
+    return cfl * min(dt_acoustic, dt_force)
+
+
+@dataclass
+class StepRecord:
+    """What one step dissipated and the rates it started from."""
+
+    dt: float
+    plastic_work: float  # energy removed from elastic storage by the committed return mapping
+    viscous_work: float  # energy removed by the artificial viscosity, trapezoidal in time
+    artificial_stress_work: float  # work done by the artificial stress, trapezoidal in time
+    rates: Rates  # rates at the start of the step
+
+
+def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf):
+    """Advance ``particles`` in place by one Improved Euler (Heun) step, Sec. 2.3.
+
+    1. rates k0 at the current state;
+    2. dt from :func:`time_step`, at most ``max_dt``;
+    3. predictor: y* = y + dt k0; S* is returned to the yield surface provisionally;
+    4. rates k1 at the predicted state;
+    5. corrector: y_{n+1} = y + dt (k0 + k1) / 2;
+    6. radial return of the corrected S, committing eps_p and sigma_y (Eqs. 12-16).
+    """
+    p = particles
+    k0 = evaluate_rates(p, p.x, p.v, p.rho, p.S, settings, neighbours)
+    dt = min(time_step(p, k0, cfl), max_dt)
+    plastic = np.flatnonzero(p.plastic)
+
+    x_pred = p.x + dt * p.v
+    v_pred = p.v + dt * k0.dvdt
+    rho_pred = p.rho + dt * k0.drhodt
+    S_pred = p.S + dt * k0.dSdt
+    if plastic.size:
+        S_pred[plastic] = radial_return(S_pred[plastic], p.sigma_y[plastic], p.G[plastic], p.H[plastic]).S
+
+    k1 = evaluate_rates(p, x_pred, v_pred, rho_pred, S_pred, settings, neighbours)
+
+    p.x = p.x + 0.5 * dt * (p.v + v_pred)
+    p.v = p.v + 0.5 * dt * (k0.dvdt + k1.dvdt)
+    p.rho = p.rho + 0.5 * dt * (k0.drhodt + k1.drhodt)
+    S_trial = p.S + 0.5 * dt * (k0.dSdt + k1.dSdt)
+    plastic_work = 0.0
+    if plastic.size:
+        returned = radial_return(S_trial[plastic], p.sigma_y[plastic], p.G[plastic], p.H[plastic])
+        released = np.einsum("nij,nij->n", S_trial[plastic], S_trial[plastic]) - np.einsum(
+            "nij,nij->n", returned.S, returned.S
+        )
+        plastic_work = float(np.sum(p.m[plastic] / p.rho[plastic] * released / (4.0 * p.G[plastic])))
+        S_trial[plastic] = returned.S
+        p.eps_p[plastic] += returned.delta_eps_p  # Eq. (13)
+        p.sigma_y[plastic] = returned.sigma_y  # Eq. (14)
+    p.S = S_trial
+    viscous_work = 0.5 * dt * (k0.viscous_power + k1.viscous_power)
+    artificial_stress_work = 0.5 * dt * (k0.artificial_stress_power + k1.artificial_stress_power)
+    return StepRecord(dt=dt, plastic_work=plastic_work, viscous_work=viscous_work,
+                      artificial_stress_work=artificial_stress_work, rates=k0)

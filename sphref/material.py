@@ -1,0 +1,75 @@
+"""Materials: elastic moduli, density and plasticity parameters, Cleary (2009) Eqs. (10)-(11), Table 1."""
+
+import math
+from dataclasses import dataclass
+
+
+class MaterialError(ValueError):
+    """A material parameter that is missing or physically impossible."""
+
+
+@dataclass(frozen=True)
+class Material:
+    """An isotropic elastic or von Mises elastoplastic solid.
+
+    Attributes
+    ----------
+    density : float
+        Reference density rho_0 (kg/m^3). The paper does not give it (DESIGN.md item 1).
+    bulk_modulus : float
+        K (Pa), Table 1.
+    shear_modulus : float
+        G (Pa), Table 1.
+    yield_stress : float or None
+        Initial yield stress Y (Pa), Sec. 2.2. None means purely elastic: the return mapping
+        is never evaluated for this material.
+    hardening_modulus : float
+        Linear isotropic hardening modulus H (Pa), Eq. (14). Zero is perfectly plastic.
+    """
+
+    density: float
+    bulk_modulus: float
+    shear_modulus: float
+    yield_stress: float | None = None
+    hardening_modulus: float = 0.0
+
+    def __post_init__(self):
+        for name in ("density", "bulk_modulus", "shear_modulus"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise MaterialError(f"{name} must be a positive finite number, got {value!r}")
+        if self.yield_stress is not None and not self.yield_stress > 0:  # also rejects NaN
+            raise MaterialError(f"yield_stress must be positive, got {self.yield_stress!r}")
+        if not (math.isfinite(self.hardening_modulus) and self.hardening_modulus >= 0):
+            raise MaterialError(f"hardening_modulus must be >= 0, got {self.hardening_modulus!r}")
+
+    @property
+    def is_plastic(self):
+        """True when the material has a yield stress, so the return mapping applies."""
+        return self.yield_stress is not None
+
+    @property
+    def sound_speed(self):
+        """Bulk sound speed of Eq. (10), c_0 = sqrt(K / rho_0) (m/s)."""
+        return math.sqrt(self.bulk_modulus / self.density)
+
+    @property
+    def longitudinal_wave_speed(self):
+        """Speed of a plane longitudinal (P) wave, c_L = sqrt((K + 4G/3) / rho_0) (m/s)."""
+        return math.sqrt((self.bulk_modulus + 4.0 * self.shear_modulus / 3.0) / self.density)
+
+    @property
+    def shear_wave_speed(self):
+        """Speed of a plane shear (S) wave, c_s = sqrt(G / rho_0) (m/s)."""
+        return math.sqrt(self.shear_modulus / self.density)
+
+    @property
+    def poisson_ratio(self):
+        """Poisson ratio from K and G, Eq. (11): nu = (3K/G - 2) / (2 (3K/G + 1))."""
+        k_over_g = self.bulk_modulus / self.shear_modulus
+        return (3.0 * k_over_g - 2.0) / (2.0 * (3.0 * k_over_g + 1.0))
+
+    @property
+    def youngs_modulus(self):
+        """Young's modulus E = 9KG / (3K + G) (Pa)."""
+        return 9.0 * self.bulk_modulus * self.shear_modulus / (3.0 * self.bulk_modulus + self.shear_modulus)

@@ -1,0 +1,158 @@
+"""Neighbour pairs and pair sums: the "sum over b within 2h" of Cleary (2009), Eqs. (1)-(9).
+
+Every pair of particles closer than the kernel support 2h is found once (i < j) with a k-d tree.
+The geometry of those pairs is computed once per force evaluation and shared by all equations.
+A sum over neighbours b of particle a becomes a segment sum over the pair list (never an N x N
+matrix, never ``np.add.at``).
+
+The pair list is a Verlet list: the tree is asked for pairs within 2h + skin, and the list is kept
+until some particle has moved more than skin/2. Pairs in the list that are farther apart than 2h
+have W = 0 and grad W = 0 (the kernel's compact support), so they add exactly nothing to any sum.
+Keeping them, rather than filtering at every evaluation, lets the list's scatter operators be built
+once per rebuild. ``benchmarks/README.md`` has the measured saving.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse
+from scipy.spatial import cKDTree
+
+from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel, kernel_gradient
+
+
+class PairScatter:
+    """Segment sums over a fixed pair list: out[a] = sum of term_a over pairs (a, .) + term_b over (., a).
+
+    One ``np.bincount`` per tensor component, over the concatenated first and second members of
+    the pairs (that index array is built once per pair list).
+    """
+
+    def __init__(self, i, j, n_particles):
+        self.n_particles = n_particles
+        self._owners = np.concatenate([i, j])
+
+    def __call__(self, term_a, term_b):
+        """term_a, term_b: (..., P) pair terms; returns the (N, ...) per-particle sums."""
+        components = term_a.shape[:-1]
+        flat_a = term_a.reshape(-1, term_a.shape[-1])
+        flat_b = term_b.reshape(-1, term_b.shape[-1])
+        sums = np.empty((self.n_particles, len(flat_a)))
+        for k in range(len(flat_a)):
+            weights = np.concatenate([flat_a[k], flat_b[k]])
+            sums[:, k] = np.bincount(self._owners, weights=weights, minlength=self.n_particles)
+        return sums.reshape((self.n_particles,) + components)
+
+
+@dataclass
+class Pairs:
+    """Particle pairs (each once, i < j) and their geometry at one instant.
+
+    Pair arrays put the pair index *last* (x_ab is (d, P), not (P, d)): each component is then one
+    contiguous run of memory, which makes NumPy's element-wise work on small tensors several times
+    faster (benchmarks/README.md). Per-particle arrays keep the particle index first, (N, d).
+
+    Attributes
+    ----------
+    i, j : (P,) int arrays
+        Particle indices of each pair, a = i and b = j.
+    x_ab : (d, P)
+        r_a - r_b.
+    r_ab : (P,)
+        |r_a - r_b|.
+    W_ab : (P,)
+        W(r_ab, h); zero for pairs of the list farther apart than 2h.
+    gradW_ab : (d, P)
+        grad_a W_ab; note grad_b W_ba = -grad_a W_ab.
+    same_body : (P,) bool
+        True where both particles belong to the same body.
+    scatter : PairScatter
+        The segment-sum operator of this pair list.
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    x_ab: np.ndarray
+    r_ab: np.ndarray
+    W_ab: np.ndarray
+    gradW_ab: np.ndarray
+    same_body: np.ndarray
+    scatter: PairScatter
+
+    @property
+    def n_particles(self):
+        return self.scatter.n_particles
+
+    @property
+    def interacting(self):
+        """(P,) bool: pairs inside the kernel support, r_ab < 2h."""
+        return self.W_ab > 0.0
+
+    def sum_over_pairs(self, term_a, term_b):
+        """Per-particle sums: out[a] = sum of term_a where i = a, plus term_b where j = a.
+
+        ``term_a`` is what pair (a, b) contributes to a, ``term_b`` what it contributes to b;
+        both have shape (..., P) and the result has shape (N, ...).
+        """
+        return self.scatter(term_a, term_b)
+
+
+class NeighbourList:
+    """Candidate pairs within 2h + skin, rebuilt only when some particle has moved skin/2 (a Verlet list).
+
+    A pair closer than 2h now was closer than 2h + skin when the list was built, as long as no particle
+    has moved more than skin/2 since then; so the list holds every pair a fresh k-d tree query would.
+
+    Parameters
+    ----------
+    h : smoothing length; body : (N,) int body id of each particle;
+    skin : extra search radius (m); 0 queries the tree at every call.
+    """
+
+    def __init__(self, h, body, skin):
+        self.h, self.body, self.skin = h, body, skin
+        self._reference = None
+        self.builds = 0
+
+    def _needs_rebuild(self, x):
+        if self._reference is None or self._reference.shape != x.shape or self.skin == 0:
+            return True
+        moved = x - self._reference
+        return np.max(np.einsum("nk,nk->n", moved, moved)) > (0.5 * self.skin) ** 2
+
+    def _rebuild(self, x):
+        radius = SUPPORT_RADIUS_IN_H * self.h + self.skin
+        ij = cKDTree(x).query_pairs(radius, output_type="ndarray")
+        self._i, self._j = np.ascontiguousarray(ij[:, 0]), np.ascontiguousarray(ij[:, 1])
+        self._same_body = self.body[self._i] == self.body[self._j]
+        self._scatter = PairScatter(self._i, self._j, len(x))
+        self._reference = x.copy()
+        self.builds += 1
+
+    def pairs(self, x):
+        """The pair list at positions x (N, d), with its geometry."""
+        if self._needs_rebuild(x):
+            self._rebuild(x)
+        i, j = self._i, self._j
+        x_t = np.ascontiguousarray(x.T)
+        x_ab = np.take(x_t, i, axis=1) - np.take(x_t, j, axis=1)
+        r_ab = np.sqrt(np.einsum("kp,kp->p", x_ab, x_ab))
+        if np.any(r_ab == 0.0):
+            a = i[np.argmin(r_ab)]
+            raise ValueError(f"particle {a} and another share the same position {x[a]}")
+        dim = x.shape[1]
+        return Pairs(
+            i=i,
+            j=j,
+            x_ab=x_ab,
+            r_ab=r_ab,
+            W_ab=kernel(r_ab, self.h, dim),
+            gradW_ab=kernel_gradient(x_ab, r_ab, self.h, dim),
+            same_body=self._same_body,
+            scatter=self._scatter,
+        )
+
+
+def find_pairs(x, h, body):
+    """All pairs closer than 2h at positions x (N, d), from one k-d tree query."""
+    return NeighbourList(h, body, skin=0.0).pairs(x)

@@ -1,0 +1,68 @@
+"""Figures of a run: bodies shaded by plastic strain (like Cleary 2009 Figs. 2-3) and strain histories (Fig. 5)."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+STRAIN_COLOURMAP = "viridis"
+
+
+def _particle_squares(x, dx, values, norm, ax):
+    """Draw each particle as a square of side dx, so a body reads as solid material."""
+    squares = [Rectangle((px - dx / 2, py - dx / 2), dx, dx) for px, py in x[:, :2]]
+    collection = PatchCollection(squares, cmap=STRAIN_COLOURMAP, norm=norm, linewidth=0)
+    collection.set_array(values)
+    ax.add_collection(collection)
+    return collection
+
+
+def plot_snapshots(snapshots, dx, path, title="", n_frames=6):
+    """Bodies at ``n_frames`` instants, shaded by cumulative plastic strain, one shared colour bar.
+
+    ``snapshots`` is a list of dicts as returned by :func:`sphref.io.read_snapshot`.
+    """
+    picks = np.unique(np.linspace(0, len(snapshots) - 1, min(n_frames, len(snapshots))).round().astype(int))
+    frames = [snapshots[k] for k in picks]
+    all_x = np.concatenate([f["x"] for f in frames])
+    lo, hi = all_x.min(axis=0) - dx, all_x.max(axis=0) + dx
+    strain_max = max(float(f["eps_p"].max()) for f in frames)
+    norm = matplotlib.colors.Normalize(vmin=0.0, vmax=strain_max if strain_max > 0 else 1.0)
+    aspect = (hi[1] - lo[1]) / (hi[0] - lo[0])
+    width = 2.2 * len(frames)
+    fig, axes = plt.subplots(1, len(frames), figsize=(width + 1.2, min(2.2 * aspect, 7) + 0.8),
+                             sharey=True, constrained_layout=True)
+    axes = np.atleast_1d(axes)
+    for ax, frame in zip(axes, frames):
+        collection = _particle_squares(frame["x"], dx, frame["eps_p"], norm, ax)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_title(f"t = {float(frame['time']) * 1e3:.1f} ms", fontsize=9)
+        ax.set_xlabel("x (m)")
+    axes[0].set_ylabel("y (m)")
+    fig.colorbar(collection, ax=axes, label="plastic strain $\\varepsilon^p$", shrink=0.8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_plastic_strain_history(history, body_names, path, title=""):
+    """Maximum plastic strain of each body against time (like Cleary 2009 Fig. 5)."""
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    for name in body_names:
+        ax.plot(history["time"] * 1e3, history[f"max_eps_p_{name}"], label=name)
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("maximum plastic strain")
+    ax.set_xlim(0, history["time"][-1] * 1e3)
+    ax.set_ylim(bottom=0)
+    ax.legend()
+    ax.grid(alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,315 @@
+"""Scenes: materials, bodies and simulation settings, read from and written to TOML.
+
+A scene is data. Building particles from it is :func:`sphref.particles.build_particles`.
+The format, with every key optional except where marked::
+
+    name = "plastic-projectile"
+    description = "..."
+
+    [simulation]
+    dimension = 2              # 2: plane strain, 3: full 3-D
+    resolution = 0.01          # particle spacing dx (m)
+    ...
+
+    [materials.steel]          # any name
+    density = 7850.0           # required
+    bulk_modulus = 1.22e10     # required
+    shear_modulus = 2.67e9     # required
+    yield_stress = 2e7         # omit for an elastic material
+    hardening_modulus = 0.0
+
+    [bodies.wall]              # any name
+    material = "steel"         # required
+    size = [0.04, 1.0]         # required, (d,) edge lengths (m)
+    centre = [0.0, 0.0]        # required
+    angle = 0.0                # degrees, anticlockwise about z
+    velocity = [0.0, 0.0]      # m/s
+    spin = 0.0                 # rad/s about z through the centre
+    fixed_rows = ["bottom", "top"]
+
+Unknown keys and impossible values raise :class:`SceneError` with a message naming the key.
+"""
+
+import copy
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import tomli_w
+
+from sphref.material import Material, MaterialError
+
+
+class SceneError(ValueError):
+    """A scene that cannot be run: unknown key, wrong type, impossible value, overlapping bodies."""
+
+
+FIXED_ROW_SIDES = ("bottom", "top", "left", "right")
+
+
+@dataclass
+class SimulationSettings:
+    """Numerical settings of a run; one comment per field says what it controls."""
+
+    dimension: int = 2  # 2: plane strain (x, y with S_zz kept), 3: full 3-D
+    resolution: float = 0.01  # particle spacing dx (m); mass m = rho0 dx^d
+    h_over_dx: float = 1.3  # smoothing length h = h_over_dx * dx; kernel support 2h
+    end_time: float = 0.015  # simulated time (s)
+    cfl: float = 0.3  # C in dt = C min(h / max(c_L + |v|), sqrt(h / max|a|))
+    output_interval: float = 1e-4  # spacing of history.csv rows (s)
+    snapshot_interval: float = 1e-3  # spacing of snapshot files (s)
+    alpha: float = 1.0  # linear artificial viscosity coefficient (paper: 1.0)
+    beta: float = 2.0  # quadratic artificial viscosity coefficient (paper: 2)
+    artificial_stress: bool = True  # Gray et al. (2001) tensile-instability correction (see README)
+    artificial_stress_epsilon: float = 0.3  # its strength epsilon (Gray et al.: 0.3)
+    artificial_stress_exponent: float = 4.0  # its exponent n in f_ab^n (Gray et al.: 4)
+    gravity: list[float] = field(default_factory=list)  # body force g (m/s^2), (d,); empty: none
+    projectile: str = "projectile"  # body whose coefficient of restitution is reported; "" for none
+    stop_when_separated: bool = False  # end the run once the projectile has left contact for good
+    separation_hold: float = 1e-3  # time out of contact that counts as "for good" (s)
+    neighbour_skin: float = 0.3  # Verlet-list skin in units of h; 0 searches afresh at every evaluation
+
+
+@dataclass
+class Body:
+    """A rectangle (2-D) or box (3-D) of particles on a square/cubic lattice of spacing dx."""
+
+    material: str  # name of an entry of [materials]
+    size: list[float]  # edge lengths before rotation (m), (d,)
+    centre: list[float]  # position of the centre (m), (d,)
+    angle: float = 0.0  # rotation about z (degrees, anticlockwise)
+    velocity: list[float] = field(default_factory=list)  # initial translational velocity (m/s), (d,)
+    spin: float = 0.0  # initial angular velocity about z through the centre (rad/s)
+    fixed_rows: list[str] = field(default_factory=list)  # outermost lattice rows held at zero velocity
+
+
+@dataclass
+class Scene:
+    """A complete scene: what is simulated and how."""
+
+    name: str
+    description: str
+    simulation: SimulationSettings
+    materials: dict[str, Material]
+    bodies: dict[str, Body]
+
+    def to_dict(self):
+        """Plain nested dict, as in the TOML file (None values left out)."""
+        return _drop_none(
+            {
+                "name": self.name,
+                "description": self.description,
+                "simulation": dataclasses.asdict(self.simulation),
+                "materials": {k: dataclasses.asdict(m) for k, m in self.materials.items()},
+                "bodies": {k: dataclasses.asdict(b) for k, b in self.bodies.items()},
+            }
+        )
+
+    def to_toml(self):
+        return tomli_w.dumps(self.to_dict())
+
+
+def _drop_none(value):
+    if isinstance(value, dict):
+        return {k: _drop_none(v) for k, v in value.items() if v is not None}
+    return value
+
+
+def _check_type(value, annotation, key):
+    """Return value converted to the annotated type, or raise SceneError naming the key."""
+    origin = typing.get_origin(annotation)
+    if origin is list:
+        (item_type,) = typing.get_args(annotation)
+        if not isinstance(value, list):
+            raise SceneError(f"{key} must be a list, got {value!r}")
+        return [_check_type(item, item_type, f"{key}[{n}]") for n, item in enumerate(value)]
+    if origin in (typing.Union, types.UnionType):
+        if value is None:
+            return None
+        (inner,) = [a for a in typing.get_args(annotation) if a is not type(None)]
+        return _check_type(value, inner, key)
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SceneError(f"{key} must be a number, got {value!r}")
+        if math.isnan(value):
+            raise SceneError(f"{key} must be a number, got NaN")
+        return float(value)
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise SceneError(f"{key} must be an integer, got {value!r}")
+        return value
+    if annotation is bool:
+        if not isinstance(value, bool):
+            raise SceneError(f"{key} must be true or false, got {value!r}")
+        return value
+    if annotation is str:
+        if not isinstance(value, str):
+            raise SceneError(f"{key} must be a string, got {value!r}")
+        return value
+    raise TypeError(f"unsupported annotation {annotation} for {key}")
+
+
+def _build(cls, table, prefix):
+    """Build dataclass ``cls`` from a TOML table, rejecting unknown keys and wrong types."""
+    if not isinstance(table, dict):
+        raise SceneError(f"{prefix} must be a table")
+    hints = typing.get_type_hints(cls)
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    for key in table:
+        if key not in known:
+            raise SceneError(f"unknown key '{prefix}.{key}' (known: {', '.join(known)})")
+    values = {}
+    for name, spec in known.items():
+        if name in table:
+            values[name] = _check_type(table[name], hints[name], f"{prefix}.{name}")
+        elif spec.default is dataclasses.MISSING and spec.default_factory is dataclasses.MISSING:
+            raise SceneError(f"missing key '{prefix}.{name}'")
+    return cls(**values)
+
+
+def _positive(value, key):
+    if not value > 0 or not math.isfinite(value):
+        raise SceneError(f"{key} must be positive and finite, got {value!r}")
+
+
+def _validate_simulation(sim):
+    if sim.dimension not in (2, 3):
+        raise SceneError(f"simulation.dimension must be 2 or 3, got {sim.dimension}")
+    for key in ("resolution", "h_over_dx", "end_time", "cfl", "output_interval", "snapshot_interval",
+                "artificial_stress_exponent"):
+        _positive(getattr(sim, key), f"simulation.{key}")
+    for key in ("alpha", "beta", "artificial_stress_epsilon", "separation_hold", "neighbour_skin"):
+        if getattr(sim, key) < 0:
+            raise SceneError(f"simulation.{key} must be >= 0, got {getattr(sim, key)}")
+    if sim.cfl > 1.0:
+        raise SceneError(f"simulation.cfl must be at most 1 for a stable explicit step, got {sim.cfl}")
+    if not sim.gravity:
+        sim.gravity = [0.0] * sim.dimension
+    if len(sim.gravity) != sim.dimension:
+        raise SceneError(f"simulation.gravity must have {sim.dimension} components, got {sim.gravity}")
+
+
+def _validate_body(name, body, sim, materials):
+    prefix = f"bodies.{name}"
+    d = sim.dimension
+    if body.material not in materials:
+        raise SceneError(f"{prefix}.material '{body.material}' is not one of [materials]: {', '.join(materials)}")
+    if not body.velocity:
+        body.velocity = [0.0] * d
+    for key in ("size", "centre", "velocity"):
+        value = getattr(body, key)
+        if len(value) != d:
+            raise SceneError(f"{prefix}.{key} must have {d} components, got {value}")
+        if not all(math.isfinite(c) for c in value):
+            raise SceneError(f"{prefix}.{key} must be finite, got {value}")
+    for n, edge in enumerate(body.size):
+        _positive(edge, f"{prefix}.size[{n}]")
+        if edge < sim.resolution * (1 - 1e-9):
+            raise SceneError(f"{prefix}.size[{n}] = {edge} is smaller than the resolution {sim.resolution}")
+    for side in body.fixed_rows:
+        if side not in FIXED_ROW_SIDES:
+            raise SceneError(f"{prefix}.fixed_rows entry '{side}' is not one of {', '.join(FIXED_ROW_SIDES)}")
+
+
+def scene_from_dict(raw):
+    """Validate a nested dict (as read from TOML) and return a :class:`Scene`."""
+    known = {"name", "description", "simulation", "materials", "bodies"}
+    for key in raw:
+        if key not in known:
+            raise SceneError(f"unknown key '{key}' (known: {', '.join(sorted(known))})")
+    sim = _build(SimulationSettings, raw.get("simulation", {}), "simulation")
+    _validate_simulation(sim)
+    materials = {}
+    for name, table in _table(raw, "materials").items():
+        try:
+            materials[name] = _build(Material, table, f"materials.{name}")
+        except MaterialError as error:
+            raise SceneError(f"materials.{name}: {error}") from None
+    bodies = {}
+    for name, table in _table(raw, "bodies").items():
+        body = _build(Body, table, f"bodies.{name}")
+        _validate_body(name, body, sim, materials)
+        bodies[name] = body
+    if not bodies:
+        raise SceneError("the scene has no [bodies]")
+    if sim.projectile and sim.projectile not in bodies:
+        raise SceneError(f"simulation.projectile '{sim.projectile}' is not one of [bodies]: {', '.join(bodies)}")
+    name = raw.get("name", "scene")
+    description = raw.get("description", "")
+    for key, value in (("name", name), ("description", description)):
+        if not isinstance(value, str):
+            raise SceneError(f"{key} must be a string, got {value!r}")
+    return Scene(name=name, description=description, simulation=sim, materials=materials, bodies=bodies)
+
+
+def _table(raw, key):
+    value = raw.get(key, {})
+    if not isinstance(value, dict):
+        raise SceneError(f"{key} must be a table")
+    return value
+
+
+def parse_override(assignment):
+    """Split 'a.b.c=VALUE' into (['a', 'b', 'c'], value); VALUE is read as a TOML value, else a string."""
+    if "=" not in assignment:
+        raise SceneError(f"--set expects KEY=VALUE, got '{assignment}'")
+    key, text = assignment.split("=", 1)
+    path = [part for part in key.strip().split(".")]
+    if not all(path):
+        raise SceneError(f"--set key '{key}' is not a dotted path like materials.projectile.yield_stress")
+    try:
+        value = tomllib.loads(f"value = {text.strip()}")["value"]
+    except tomllib.TOMLDecodeError:
+        value = text.strip()
+    return path, value
+
+
+def apply_overrides(raw, assignments):
+    """Return a copy of the raw scene dict with each 'dotted.key=value' assignment applied."""
+    raw = copy.deepcopy(raw)
+    for assignment in assignments:
+        path, value = parse_override(assignment)
+        table = raw
+        for depth, part in enumerate(path[:-1]):
+            table = table.setdefault(part, {})
+            if not isinstance(table, dict):
+                raise SceneError(f"--set key '{'.'.join(path)}': '{'.'.join(path[:depth + 1])}' is not a table")
+        table[path[-1]] = value
+    return raw
+
+
+BUILTIN_SCENES = ("plastic-projectile", "plastic-wall")
+
+
+def builtin_scene_text(name):
+    """TOML text of a built-in scene (the files in sphref/scenes/)."""
+    if name not in BUILTIN_SCENES:
+        raise SceneError(f"unknown scene '{name}': not a built-in scene ({', '.join(BUILTIN_SCENES)}) or a .toml file")
+    return resources.files("sphref.scenes").joinpath(f"{name}.toml").read_text()
+
+
+def read_raw_scene(name_or_path):
+    """The raw dict of a built-in scene name or a TOML file path."""
+    path = Path(name_or_path)
+    if name_or_path in BUILTIN_SCENES:
+        text = builtin_scene_text(name_or_path)
+    elif path.suffix == ".toml":
+        if not path.is_file():
+            raise SceneError(f"scene file '{name_or_path}' does not exist")
+        text = path.read_text()
+    else:
+        builtin_scene_text(name_or_path)  # raises the unknown-scene error
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise SceneError(f"{name_or_path}: not valid TOML: {error}") from None
+
+
+def load_scene(name_or_path, overrides=()):
+    """Load a built-in scene or TOML file, apply ``--set`` overrides, validate, return a Scene."""
+    return scene_from_dict(apply_overrides(read_raw_scene(name_or_path), overrides))

@@ -1,7 +1,8 @@
-"""The ``sphref`` command: ``run``, ``scenes`` (and the commands of later modules).
+"""The ``sphref`` command: ``run``, ``scenes`` and ``verify``.
 
 Exit status: 0 on success, 2 for bad input (with a one-line error naming the problem), 3 when a run
-stops because a non-finite value appeared (its files up to then are kept).
+stops because a non-finite value appeared (its files up to then are kept), 1 when a verification
+check fails.
 """
 
 import argparse
@@ -72,6 +73,15 @@ def command_scenes(args):
     return 0
 
 
+def command_verify(args):
+    from verification import run_checks  # the verification suite is a separate top-level package
+
+    records = run_checks(args.mode, Path(args.out))
+    failed = [r for r in records if not r.passed]
+    print(f"{len(records) - len(failed)} of {len(records)} checks passed; report in {args.out}/report.md")
+    return 1 if failed else 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="sphref", description="SPH elastoplastic solids after Cleary (2009)")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -87,6 +97,13 @@ def build_parser():
     scenes_parser = commands.add_parser("scenes", help="list the built-in scenes")
     scenes_parser.add_argument("--show", choices=BUILTIN_SCENES, help="print one scene's TOML")
     scenes_parser.set_defaults(handler=command_scenes)
+    verify_parser = commands.add_parser("verify", help="run the analytic verification checks")
+    mode = verify_parser.add_mutually_exclusive_group()
+    mode.add_argument("--quick", dest="mode", action="store_const", const="quick", help="fast checks (default)")
+    mode.add_argument("--full", dest="mode", action="store_const", const="full", help="finest resolutions")
+    verify_parser.set_defaults(mode="quick")
+    verify_parser.add_argument("--out", default="verification-report", help="report directory")
+    verify_parser.set_defaults(handler=command_verify)
     return parser
 
 

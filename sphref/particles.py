@@ -60,16 +60,15 @@ def _rotation(angle_degrees, d):
     return R
 
 
-def _lattice(size, dx, name):
-    """Cell-centre lattice of a box of edge lengths ``size`` centred at the origin, and its integer indices."""
-    counts = []
-    for axis, edge in enumerate(size):
-        count = int(round(edge / dx))
-        if abs(count * dx - edge) > 1e-6 * edge:
-            raise SceneError(f"bodies.{name}.size[{axis}] = {edge} is not a whole number of resolution {dx}")
-        counts.append(count)
+def _lattice(size, dx):
+    """Cell-centre lattice of a box of edge lengths ``size`` centred at the origin, and its integer indices.
+
+    An edge that is not a whole number of dx gets round(edge / dx) particles (at least one), so the
+    body's size is represented to within dx/2 (a 250 mm edge at dx = 20 mm has 12 particles, 240 mm).
+    """
+    counts = [max(1, int(round(edge / dx))) for edge in size]
     index = np.stack(np.meshgrid(*[np.arange(c) for c in counts], indexing="ij"), axis=-1).reshape(-1, len(size))
-    local = (index + 0.5) * dx - 0.5 * np.asarray(size)
+    local = (index + 0.5 - 0.5 * np.asarray(counts)) * dx
     return local, index, counts
 
 
@@ -102,7 +101,7 @@ def build_particles(scene):
     blocks, columns = {}, {key: [] for key in ("x", "v", "body", "fixed", "material")}
     material_names = list(scene.materials)
     for number, (name, body) in enumerate(scene.bodies.items()):
-        local, index, counts = _lattice(body.size, dx, name)
+        local, index, counts = _lattice(body.size, dx)
         R = _rotation(body.angle, d)
         x = local @ R.T + np.asarray(body.centre)
         v = np.tile(np.asarray(body.velocity, dtype=float), (len(x), 1))

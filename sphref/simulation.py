@@ -117,7 +117,7 @@ def run(scene, out_dir=None, progress=False):
     contact = False
     next_output, next_snapshot = 0.0, 0.0
     error = None
-    bar = tqdm(total=round(sim.end_time * 1e3, 6), unit="ms", disable=not progress,
+    bar = tqdm(total=round(sim.end_time * 1e3, 6), unit="ms", disable=not progress, mininterval=1.0,
                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} ms simulated [{elapsed}<{remaining}]")
     start = time.perf_counter()
     try:

@@ -16,7 +16,9 @@ import numpy as np
 
 def per_pair(values, index):
     """Gather per-particle values (N, ...) for the pairs' members ``index`` as (..., P)."""
-    return np.take(np.ascontiguousarray(np.moveaxis(values, 0, -1)), index, axis=-1)
+    components = values.shape[1:]
+    by_component = np.ascontiguousarray(values.reshape(len(values), -1).T)
+    return np.take(by_component, index, axis=1).reshape(components + (len(index),))
 
 
 def pair_velocity(pairs, v):
@@ -103,8 +105,14 @@ def deviatoric_stress_rate(S, eps_dot, Omega, G):
     """
     trace = np.einsum("nkk->n", eps_dot)
     deviatoric_rate = eps_dot - (trace / 3.0)[:, None, None] * np.eye(3)
-    rotation = S @ np.swapaxes(Omega, 1, 2) + Omega @ S
-    return 2.0 * G[:, None, None] * deviatoric_rate + rotation
+    # S Omega^T + Omega S, contracted with the particle index last: NumPy's batched 3x3 products are
+    # several times slower on (N, 3, 3) than on (3, 3, N) (benchmarks/README.md).
+    S_by_component = np.ascontiguousarray(S.transpose(1, 2, 0))
+    Omega_by_component = np.ascontiguousarray(Omega.transpose(1, 2, 0))
+    rotation = np.einsum("ikn,jkn->ijn", S_by_component, Omega_by_component) + np.einsum(
+        "ikn,kjn->ijn", Omega_by_component, S_by_component
+    )
+    return 2.0 * G[:, None, None] * deviatoric_rate + rotation.transpose(2, 0, 1)
 
 
 def artificial_viscosity(pairs, v_ab, rho, c0, h, alpha, beta):

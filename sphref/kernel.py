@@ -31,20 +31,25 @@ def _check_dimension(dim):
         raise ValueError(f"kernel dimension must be 1, 2 or 3, got {dim}")
 
 
-def kernel(r, h, dim):
-    """Cubic-spline kernel W(r, h) for distances ``r`` (any shape), Eq. (1)'s W."""
+def kernel_and_derivative(r, h, dim):
+    """W(r, h) and its radial derivative dW/dr (<= 0) for distances ``r`` (any shape), sharing the work."""
     _check_dimension(dim)
     q = np.asarray(r, dtype=float) / h
     outer, inner = np.maximum(2.0 - q, 0.0), np.maximum(1.0 - q, 0.0)
-    return _NORMALISATION[dim] / h**dim * (0.25 * outer**3 - inner**3)
+    outer2, inner2 = outer * outer, inner * inner
+    W = _NORMALISATION[dim] / h**dim * (0.25 * outer2 * outer - inner2 * inner)
+    dWdr = _NORMALISATION[dim] / h ** (dim + 1) * (3.0 * inner2 - 0.75 * outer2)
+    return W, dWdr
+
+
+def kernel(r, h, dim):
+    """Cubic-spline kernel W(r, h) for distances ``r`` (any shape), Eq. (1)'s W."""
+    return kernel_and_derivative(r, h, dim)[0]
 
 
 def kernel_derivative(r, h, dim):
     """Radial derivative dW/dr of the cubic spline (<= 0 everywhere)."""
-    _check_dimension(dim)
-    q = np.asarray(r, dtype=float) / h
-    outer, inner = np.maximum(2.0 - q, 0.0), np.maximum(1.0 - q, 0.0)
-    return _NORMALISATION[dim] / h ** (dim + 1) * (3.0 * inner**2 - 0.75 * outer**2)
+    return kernel_and_derivative(r, h, dim)[1]
 
 
 def kernel_gradient(x_ab, r_ab, h, dim):

@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse
 from scipy.spatial import cKDTree
 
-from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel, kernel_gradient
+from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel_and_derivative
 
 
 class PairScatter:
@@ -123,7 +123,8 @@ class NeighbourList:
     def _rebuild(self, x):
         radius = SUPPORT_RADIUS_IN_H * self.h + self.skin
         ij = cKDTree(x).query_pairs(radius, output_type="ndarray")
-        self._i, self._j = np.ascontiguousarray(ij[:, 0]), np.ascontiguousarray(ij[:, 1])
+        order = np.lexsort((ij[:, 1], ij[:, 0]))  # sorted pairs gather and scatter with better locality
+        self._i, self._j = np.ascontiguousarray(ij[order, 0]), np.ascontiguousarray(ij[order, 1])
         self._same_body = self.body[self._i] == self.body[self._j]
         self._scatter = PairScatter(self._i, self._j, len(x))
         self._reference = x.copy()
@@ -140,14 +141,14 @@ class NeighbourList:
         if np.any(r_ab == 0.0):
             a = i[np.argmin(r_ab)]
             raise ValueError(f"particle {a} and another share the same position {x[a]}")
-        dim = x.shape[1]
+        W_ab, dWdr = kernel_and_derivative(r_ab, self.h, x.shape[1])
         return Pairs(
             i=i,
             j=j,
             x_ab=x_ab,
             r_ab=r_ab,
-            W_ab=kernel(r_ab, self.h, dim),
-            gradW_ab=kernel_gradient(x_ab, r_ab, self.h, dim),
+            W_ab=W_ab,
+            gradW_ab=dWdr / r_ab * x_ab,  # grad_a W_ab = dW/dr r_ab / |r_ab|
             same_body=self._same_body,
             scatter=self._scatter,
         )

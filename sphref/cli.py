@@ -1,4 +1,4 @@
-"""The ``sphref`` command: ``run``, ``scenes`` and ``verify``.
+"""The ``sphref`` command: ``run``, ``scenes``, ``sweep`` and ``verify``.
 
 Exit status: 0 on success, 2 for bad input (with a one-line error naming the problem), 3 when a run
 stops because a non-finite value appeared (its files up to then are kept), 1 when a verification
@@ -73,6 +73,34 @@ def command_scenes(args):
     return 0
 
 
+def command_sweep(args):
+    from sphref.sweep import run_sweep
+
+    values = [v.strip() for v in args.values.split(",") if v.strip()]
+    if not values:
+        raise SceneError("--values needs at least one value, e.g. --values 1e5,1e6")
+    scene_name = load_scene(args.scene, args.set).name
+    out_dir = Path(args.out or Path("runs") / f"sweep-{scene_name}-{args.param.split('.')[-1]}")
+    rows = run_sweep(args.scene, args.param, values, out_dir, overrides=args.set, workers=args.workers)
+    histories = [io.read_history(Path(row["directory"]) / "history.csv") for row in rows]
+    plot.plot_sweep_restitution(rows, args.param, out_dir / "restitution.png", title=scene_name)
+    bodies = [key.removeprefix("max_plastic_strain_") for key in rows[0]
+              if key.startswith("max_plastic_strain_") and key != "max_plastic_strain_overall"]
+    for body in bodies:
+        if any(float(row[f"max_plastic_strain_{body}"]) > 0 for row in rows):
+            plot.plot_sweep_strain_histories(rows, histories, body, args.param,
+                                             out_dir / f"plastic_strain_{body}.png", title=scene_name)
+    print(f"{'value':>12s}  {'COR':>6s}  " + "  ".join(f"{'eps_p ' + b:>16s}" for b in bodies) + "  separated")
+    for row in rows:
+        cor = row["coefficient_of_restitution"]
+        cor_text = "none" if cor is None else f"{cor:.3f}"
+        strains = "  ".join(f"{row[f'max_plastic_strain_{b}']:16.3f}" for b in bodies)
+        value = f"{row['value']:g}" if isinstance(row["value"], (int, float)) else str(row["value"])
+        print(f"{value:>12s}  {cor_text:>6s}  {strains}  {row['separated']}")
+    print(f"wrote {out_dir}/: sweep.csv restitution.png plastic_strain_*.png cases/")
+    return 0
+
+
 def command_verify(args):
     from verification import run_checks  # the verification suite is a separate top-level package
 
@@ -97,6 +125,16 @@ def build_parser():
     scenes_parser = commands.add_parser("scenes", help="list the built-in scenes")
     scenes_parser.add_argument("--show", choices=BUILTIN_SCENES, help="print one scene's TOML")
     scenes_parser.set_defaults(handler=command_scenes)
+    sweep_parser = commands.add_parser("sweep", help="run a scene once per value of one parameter")
+    sweep_parser.add_argument("scene", help="built-in scene or a .toml file")
+    sweep_parser.add_argument("--param", required=True, help="dotted key, e.g. materials.projectile.yield_stress")
+    sweep_parser.add_argument("--values", required=True, help="comma-separated values, e.g. 1e5,1e6,1e7")
+    sweep_parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                              help="override applied to every case")
+    sweep_parser.add_argument("--workers", type=int, help="parallel processes (default: one per core)")
+    sweep_parser.add_argument("--out", help="output directory (default runs/sweep-SCENE-PARAM)")
+    sweep_parser.set_defaults(handler=command_sweep)
+
     verify_parser = commands.add_parser("verify", help="run the analytic verification checks")
     mode = verify_parser.add_mutually_exclusive_group()
     mode.add_argument("--quick", dest="mode", action="store_const", const="quick", help="fast checks (default)")

@@ -66,3 +66,52 @@ def plot_plastic_strain_history(history, body_names, path, title=""):
         ax.set_title(title, fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def _numeric(values):
+    return np.array([float(v) for v in values])
+
+
+def plot_sweep_restitution(rows, param, path, title=""):
+    """Coefficient of restitution against the swept parameter, log axis (like Cleary 2009 Figs. 6, 15).
+
+    Cases whose projectile never separated have no coefficient and are marked along the bottom axis.
+    """
+    values = _numeric([row["value"] for row in rows])
+    cor = np.array([np.nan if row["coefficient_of_restitution"] in (None, "") else float(row["coefficient_of_restitution"])
+                    for row in rows])
+    order = np.argsort(values)
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    ax.semilogx(values[order], cor[order], "o-", label="coefficient of restitution")
+    missing = np.isnan(cor)
+    if missing.any():
+        ax.semilogx(values[missing], np.zeros(missing.sum()), "x", color="C3", label="not separated")
+    ax.set_xlabel(param)
+    ax.set_ylabel("coefficient of restitution")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_sweep_strain_histories(rows, histories, body, param, path, title=""):
+    """Maximum plastic strain of ``body`` against time, one curve per case (like Figs. 5, 8, 14)."""
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    order = np.argsort(_numeric([row["value"] for row in rows]))
+    colours = plt.cm.viridis(np.linspace(0, 0.9, len(rows)))
+    for colour, k in zip(colours, order):
+        history = histories[k]
+        ax.plot(history["time"] * 1e3, history[f"max_eps_p_{body}"], color=colour, label=f"{float(rows[k]['value']):g}")
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel(f"maximum plastic strain of the {body}")
+    ax.set_ylim(bottom=0)
+    ax.set_xlim(left=0)
+    ax.grid(alpha=0.3)
+    ax.legend(title=param.split(".")[-1], fontsize=8, ncol=2)
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

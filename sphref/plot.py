@@ -115,3 +115,34 @@ def plot_sweep_strain_histories(rows, histories, body, param, path, title=""):
         ax.set_title(title, fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def plot_final_shapes(snapshots, labels, dx, path, body=None, title=""):
+    """Final shapes side by side, shaded by plastic strain on one colour scale (like Figs. 4, 7, 9, 12).
+
+    ``body`` restricts each panel to one body (by name); each panel is centred on what it shows.
+    """
+    frames = []
+    for snapshot in snapshots:
+        names = [str(n) for n in snapshot["body_names"]]
+        mask = np.ones(len(snapshot["x"]), bool) if body is None else snapshot["body"] == names.index(body)
+        frames.append((snapshot["x"][mask], snapshot["eps_p"][mask]))
+    strain_max = max(float(e.max(initial=0.0)) for _, e in frames)
+    norm = matplotlib.colors.Normalize(vmin=0.0, vmax=strain_max if strain_max > 0 else 1.0)
+    half_span = max(float(np.ptp(x, axis=0).max()) for x, _ in frames) / 2 + dx
+    fig, axes = plt.subplots(1, len(frames), figsize=(2.6 * len(frames) + 1.2, 3.4), constrained_layout=True)
+    axes = np.atleast_1d(axes)
+    for ax, (x, strain), label in zip(axes, frames, labels):
+        collection = _particle_squares(x, dx, strain, norm, ax)
+        centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
+        ax.set_xlim(centre[0] - half_span, centre[0] + half_span)
+        ax.set_ylim(centre[1] - half_span, centre[1] + half_span)
+        ax.set_aspect("equal")
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("x (m)")
+    axes[0].set_ylabel("y (m)")
+    fig.colorbar(collection, ax=axes, label="plastic strain $\\varepsilon^p$", shrink=0.85)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

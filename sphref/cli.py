@@ -64,8 +64,7 @@ def command_run(args):
 
 def command_scenes(args):
     for name in BUILTIN_SCENES:
-        scene = load_scene(name)
-        print(f"{name:20s} {scene.description.split('. ')[0]}.")
+        print(f"{name:20s} {load_scene(name).description}")
     print("\nShow one in full with `sphref scenes --show NAME`; copy it to a .toml file to make your own.")
     if args.show:
         print()

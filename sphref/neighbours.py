@@ -35,8 +35,9 @@ class PairScatter:
     def __call__(self, term_a, term_b):
         """term_a, term_b: (..., P) pair terms; returns the (N, ...) per-particle sums."""
         components = term_a.shape[:-1]
-        flat_a = term_a.reshape(-1, term_a.shape[-1])
-        flat_b = term_b.reshape(-1, term_b.shape[-1])
+        n_components, n_pairs = int(np.prod(components, dtype=int)), term_a.shape[-1]
+        flat_a = term_a.reshape(n_components, n_pairs)
+        flat_b = term_b.reshape(n_components, n_pairs)
         sums = np.empty((self.n_particles, len(flat_a)))
         for k in range(len(flat_a)):
             weights = np.concatenate([flat_a[k], flat_b[k]])

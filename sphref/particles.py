@@ -8,6 +8,7 @@ a particle is rho_0 dx^d (per unit depth in plane strain).
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from sphref.scene import SceneError
 
@@ -81,24 +82,27 @@ def _fixed_rows_mask(index, counts, sides):
     return mask
 
 
-def _check_overlap(scene, blocks):
-    """Raise SceneError if a particle of one body lies inside the rectangle/box of another."""
-    for name_a, (local_a, x_a, R_a) in blocks.items():
-        half = 0.5 * np.asarray(scene.bodies[name_a].size)
-        centre = np.asarray(scene.bodies[name_a].centre)
-        for name_b, (_, x_b, _) in blocks.items():
-            if name_b == name_a:
-                continue
-            in_a_frame = (x_b - centre) @ R_a
-            if np.any(np.all(np.abs(in_a_frame) < half, axis=1)):
-                raise SceneError(f"bodies '{name_a}' and '{name_b}' overlap")
+def _check_overlap(positions, dx):
+    """Raise SceneError if two bodies have particles closer than the lattice spacing dx.
+
+    Bodies that touch face to face have particles exactly dx apart; anything closer means their
+    rectangles overlap.
+    """
+    names = list(positions)
+    for k, name_a in enumerate(names):
+        tree = cKDTree(positions[name_a])
+        for name_b in names[k + 1:]:
+            distance, _ = tree.query(positions[name_b])
+            if distance.min() < dx * (1 - 1e-6):
+                raise SceneError(f"bodies '{name_a}' and '{name_b}' overlap "
+                                 f"(particles {distance.min() / dx:.2f} dx apart; at least 1 dx needed)")
 
 
 def build_particles(scene):
     """Fill every body of a :class:`sphref.scene.Scene` with particles at rest stress and density."""
     sim = scene.simulation
     d, dx = sim.dimension, sim.resolution
-    blocks, columns = {}, {key: [] for key in ("x", "v", "body", "fixed", "material")}
+    positions, columns = {}, {key: [] for key in ("x", "v", "body", "fixed", "material")}
     material_names = list(scene.materials)
     for number, (name, body) in enumerate(scene.bodies.items()):
         local, index, counts = _lattice(body.size, dx)
@@ -110,13 +114,13 @@ def build_particles(scene):
         v[:, 1] += body.spin * arm[:, 0]
         fixed = _fixed_rows_mask(index, counts, body.fixed_rows)
         v[fixed] = 0.0
-        blocks[name] = (local, x, R)
+        positions[name] = x
         columns["x"].append(x)
         columns["v"].append(v)
         columns["body"].append(np.full(len(x), number))
         columns["fixed"].append(fixed)
         columns["material"].append(np.full(len(x), material_names.index(body.material)))
-    _check_overlap(scene, blocks)
+    _check_overlap(positions, dx)
     material = np.concatenate(columns["material"])
 
     def per_particle(attribute):

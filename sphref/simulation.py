@@ -151,6 +151,8 @@ def run(scene, out_dir=None, progress=False):
                 error = (f"non-finite state at step {step} (t = {t:.6g} s) in particle {bad} "
                          f"of body '{p.body_names[p.body[bad]]}'")
                 break
+        if not error and recorder.rows[-1]["time"] != t:
+            recorder.row(p, t, step, last_dt, work, contact)  # the final state is always in the history
     finally:
         bar.close()
         recorder.close()

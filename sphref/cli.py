@@ -101,7 +101,7 @@ def command_sweep(args):
 
 
 def command_verify(args):
-    from verification import run_checks  # the verification suite is a separate top-level package
+    from verification.runner import run_checks  # the verification suite is a separate top-level package
 
     records = run_checks(args.mode, Path(args.out))
     failed = [r for r in records if not r.passed]

@@ -4,11 +4,9 @@ The coefficient of restitution is the paper's (Sec. 4.1): "the ratio of the post
 the pre-collision speed of the projectile", with speeds of the projectile's centre of mass. The energy
 ledger (per unit depth in plane strain) splits the initial energy into kinetic energy, stored elastic
 energy, the work of the return mapping, of the artificial viscosity and of the artificial stress; what
-is left is the residual. Halving the time step leaves the residual unchanged (-1.74 % in a 3 ms elastic
-run at cfl 0.3, 0.15 and 0.075), so it is not time-integration error but two imbalances of the
-semi-discrete equations: the stored deviatoric energy (m/rho) S:S/(4G) changes with rho while the
-stress power does not contain that term, and cross-body pairs with P < 0 change density through
-Eq. (3) but exert no force (the contact model, DESIGN.md item 4).
+is left is the residual: time-integration error (it shrinks with the time step where plasticity is
+active) and one imbalance of the semi-discrete equations, which no time step removes: the stored
+deviatoric energy (m/rho) S:S/(4G) changes with rho while the stress power has no such term.
 """
 
 import numpy as np

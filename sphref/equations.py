@@ -7,8 +7,9 @@ pair index last, (d, P) or (d, d, P), as :class:`sphref.neighbours.Pairs` explai
 Contact between bodies (a modelling decision the paper leaves open, DESIGN.md item 4): a pair of
 particles from different bodies interacts only by pressure and artificial viscosity, and only in
 compression, so that bodies can push on each other and part again; the velocity gradient of
-Eqs. (8)-(9) uses same-body neighbours only. The continuity equation (3) uses all neighbours, which is
-what lets an approaching body raise the pressure at the contact face.
+Eqs. (8)-(9) uses same-body neighbours only. The continuity equation (3) uses the other body's
+neighbours too, which is what lets an approaching body raise the pressure at the contact face, but
+only for a particle in compression (see :func:`density_rate`).
 """
 
 import numpy as np
@@ -26,23 +27,35 @@ def pair_velocity(pairs, v):
     return per_pair(v, pairs.i) - per_pair(v, pairs.j)
 
 
-def density_rate(pairs, m, v_ab):
+def density_rate(pairs, m, v_ab, P=None):
     """Continuity equation, Cleary (2009) Eq. (3).
 
     .. math:: \\frac{d\\rho_a}{dt} = \\sum_b m_b (\\mathbf{v}_a - \\mathbf{v}_b) \\cdot \\nabla_a W_{ab}
 
     Both members of a pair get the same v_ab . grad_a W_ab, since swapping a and b flips both factors.
 
+    A neighbour b from another body counts for particle a only while a is in compression, P_a >= 0
+    (DESIGN.md item 4). The momentum equation passes no tension between bodies, so with this rule each
+    cross-body term changes a's internal energy by exactly the work its contact force does. Without it,
+    bodies that part leave their contact faces in spurious tension (hundreds of MPa in the bar-on-bar
+    check of verification/), and energy appears from nowhere.
+
     Parameters
     ----------
-    pairs : Pairs; m : (N,) masses; v_ab : (d, P) from :func:`pair_velocity`.
+    pairs : Pairs; m : (N,) masses; v_ab : (d, P) from :func:`pair_velocity`;
+    P : (N,) pressure, needed only when some pairs join different bodies.
 
     Returns
     -------
     (N,) array, kg m^-3 s^-1.
     """
     divergence_term = np.einsum("kp,kp->p", v_ab, pairs.gradW_ab)
-    return pairs.sum_over_pairs(m[pairs.j] * divergence_term, m[pairs.i] * divergence_term)
+    term_a, term_b = m[pairs.j] * divergence_term, m[pairs.i] * divergence_term
+    if not pairs.same_body.all():
+        compressed = P >= 0.0
+        term_a = np.where(pairs.same_body | compressed[pairs.i], term_a, 0.0)
+        term_b = np.where(pairs.same_body | compressed[pairs.j], term_b, 0.0)
+    return pairs.sum_over_pairs(term_a, term_b)
 
 
 def pressure(rho, rho0, c0):

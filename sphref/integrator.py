@@ -75,7 +75,7 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours):
         )
     dvdt = equations.acceleration(pairs, p.m, rho, sigma, P, Pi, settings.gravity, artificial_stress_term)  # Eq. (6)
     dvdt[p.fixed] = 0.0  # Sec. 3: the wall's end rows keep zero velocity
-    drhodt = equations.density_rate(pairs, p.m, v_ab)  # Eq. (3)
+    drhodt = equations.density_rate(pairs, p.m, v_ab, P)  # Eq. (3)
     L = equations.velocity_gradient(pairs, p.m, v_ab, rho)
     dSdt = equations.deviatoric_stress_rate(  # Eq. (7)
         S, equations.strain_rate(L), equations.rotation_rate(L), p.G  # Eqs. (8), (9)

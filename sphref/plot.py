@@ -20,14 +20,19 @@ def _particle_squares(x, dx, values, norm, ax):
     return collection
 
 
-def plot_snapshots(snapshots, dx, path, title="", n_frames=6):
+def plot_snapshots(snapshots, dx, path, title="", n_frames=6, focus=None):
     """Bodies at ``n_frames`` instants, shaded by cumulative plastic strain, one shared colour bar.
 
-    ``snapshots`` is a list of dicts as returned by :func:`sphref.io.read_snapshot`.
+    ``snapshots`` is a list of dicts as returned by :func:`sphref.io.read_snapshot`. ``focus`` names a
+    body whose extent over the frames sets the view (others may leave it); default: everything.
     """
     picks = np.unique(np.linspace(0, len(snapshots) - 1, min(n_frames, len(snapshots))).round().astype(int))
     frames = [snapshots[k] for k in picks]
-    all_x = np.concatenate([f["x"] for f in frames])
+    if focus is None:
+        all_x = np.concatenate([f["x"] for f in frames])
+    else:
+        names = [str(n) for n in frames[0]["body_names"]]
+        all_x = np.concatenate([f["x"][f["body"] == names.index(focus)] for f in frames])
     lo, hi = all_x.min(axis=0) - dx, all_x.max(axis=0) + dx
     strain_max = max(float(f["eps_p"].max()) for f in frames)
     norm = matplotlib.colors.Normalize(vmin=0.0, vmax=strain_max if strain_max > 0 else 1.0)

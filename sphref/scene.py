@@ -51,6 +51,10 @@ class SceneError(ValueError):
 
 FIXED_ROW_SIDES = ("bottom", "top", "left", "right")
 
+DEFAULT_H_OVER_DX = {2: 1.25, 3: 1.3}
+"""h/dx where the SPH gradient of a linear field on a lattice is most nearly exact, among the usual
+1.2-1.3: error 0.1 % in 2-D at 1.25 and 0.65 % in 3-D at 1.3 (verification/report, check 1)."""
+
 
 @dataclass
 class SimulationSettings:
@@ -58,7 +62,7 @@ class SimulationSettings:
 
     dimension: int = 2  # 2: plane strain (x, y with S_zz kept), 3: full 3-D
     resolution: float = 0.01  # particle spacing dx (m); mass m = rho0 dx^d
-    h_over_dx: float = 1.3  # smoothing length h = h_over_dx * dx; kernel support 2h
+    h_over_dx: float | None = None  # h = h_over_dx * dx; default 1.25 in 2-D, 1.3 in 3-D (see README)
     end_time: float = 0.015  # simulated time (s)
     cfl: float = 0.3  # C in dt = C min(h / max(c_L + |v|), sqrt(h / max|a|))
     output_interval: float = 1e-4  # spacing of history.csv rows (s)
@@ -180,6 +184,8 @@ def _positive(value, key):
 def _validate_simulation(sim):
     if sim.dimension not in (2, 3):
         raise SceneError(f"simulation.dimension must be 2 or 3, got {sim.dimension}")
+    if sim.h_over_dx is None:
+        sim.h_over_dx = DEFAULT_H_OVER_DX[sim.dimension]
     for key in ("resolution", "h_over_dx", "end_time", "cfl", "output_interval", "snapshot_interval",
                 "artificial_stress_exponent"):
         _positive(getattr(sim, key), f"simulation.{key}")

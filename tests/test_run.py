@@ -20,7 +20,8 @@ from sphref.simulation import run
 from helpers import COARSE, build_cloud, rate_settings, rates_of
 
 DX = 0.02
-H = 1.3 * DX
+H = 1.3 * DX  # smoothing length of the hand-built clouds (tests/helpers.py)
+SCENE_H = 1.25 * DX  # smoothing length of the built-in 2-D scenes (sphref.scene.DEFAULT_H_OVER_DX)
 
 
 def elastic_projectile_scene(overrides):
@@ -95,7 +96,7 @@ def test_time_step_of_the_initial_scene():
     # dt = C h / max(c_L + |v|): the wall's c_L = sqrt((K + 4G/3)/rho0) = 1416.91 m/s at rest beats the
     # projectile's 1248.47 + 100 m/s
     c_L_wall = math.sqrt((1.22e10 + 4 * 2.67e9 / 3) / 7850)
-    assert time_step(p, rates, 0.3) == pytest.approx(0.3 * H / c_L_wall, rel=1e-12)
+    assert time_step(p, rates, 0.3) == pytest.approx(0.3 * SCENE_H / c_L_wall, rel=1e-12)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -136,9 +137,9 @@ def test_coarse_run_stops_once_separated_for_good(bounce):
 
 def test_coarse_run_first_contact_time(bounce):
     # Particle centres: the wall's right column at x = 0.01, the projectile's left column at
-    # 0.245 - 0.12 + 0.01 = 0.135. They interact from 2h = 0.052 m apart, after (0.125 - 0.052)/100 s.
+    # 0.245 - 0.12 + 0.01 = 0.135. They interact from 2h = 0.05 m apart, after (0.125 - 0.05)/100 s.
     scene, initial, result = bounce
-    t_contact = (0.125 - 2 * H) / 100.0
+    t_contact = (0.125 - 2 * SCENE_H) / 100.0
     assert t_contact <= result.summary["first_contact_time"] <= t_contact + result.summary["dt_max"]
     contact = result.history["contact"].astype(bool)
     assert not contact[result.history["time"] < t_contact].any() and contact.any()

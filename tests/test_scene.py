@@ -26,7 +26,7 @@ def test_builtin_scenes_load(name):
     assert scene.name == name
     assert set(scene.bodies) == {"wall", "projectile"}
     sim = scene.simulation
-    assert (sim.dimension, sim.resolution, sim.h_over_dx, sim.end_time) == (2, 0.01, 1.3, 0.015)
+    assert (sim.dimension, sim.resolution, sim.h_over_dx, sim.end_time) == (2, 0.01, 1.25, 0.015)
     assert (sim.alpha, sim.beta) == (1.0, 2.0)  # the paper's values
     assert sim.gravity == [0.0, 0.0]  # filled in by validation
     for material in scene.materials.values():  # Table 1 and DESIGN.md items 1-2
@@ -50,7 +50,7 @@ def test_particle_counts_of_the_paper_scene_at_10_mm():
     wall, projectile = p.body_mask("wall"), p.body_mask("projectile")
     assert p.n == 675
     assert wall.sum() == 4 * 100 and projectile.sum() == 25 * 11
-    assert p.dim == 2 and p.dx == 0.01 and p.h == pytest.approx(0.013)
+    assert p.dim == 2 and p.dx == 0.01 and p.h == pytest.approx(0.0125)
     # fixed: the top and bottom rows of the wall, 2 rows x 4 particles
     assert p.fixed.sum() == 8 and np.all(wall[p.fixed])
     assert np.allclose(np.abs(p.x[p.fixed, 1]), 0.495)
@@ -76,7 +76,7 @@ def test_particle_counts_at_20_mm():
     # wall 2 x 50; projectile: 250/20 = 12.5 -> 12 columns, 110/20 = 5.5 -> 6 rows (round(), to within dx/2)
     assert p.body_mask("wall").sum() == 100 and p.body_mask("projectile").sum() == 72
     assert p.fixed.sum() == 4
-    assert p.h == pytest.approx(0.026)
+    assert p.h == pytest.approx(0.025)
 
 
 def test_overrides_apply():

@@ -87,13 +87,16 @@ def angular_velocity(snapshot, body):
     return float(np.sum(r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0]) / np.sum(r**2))
 
 
-def wall_centreline_length(initial, final, dx):
-    """Length of the wall's centreline: the polyline through the mean position of each particle row."""
+def wall_centreline(initial, final, dx):
+    """Length of the wall's centreline (the polyline through the mean position of each particle row)
+    and the largest distance between neighbouring row centres (above the kernel support 2h = 2.6 dx,
+    the rows no longer interact: the wall has broken there)."""
     names = [str(n) for n in initial["body_names"]]
     mask = initial["body"] == names.index("wall")
     rows = np.round((initial["x"][mask, 1] - initial["x"][mask, 1].min()) / dx).astype(int)
     centres = np.array([final["x"][mask][rows == k].mean(axis=0) for k in range(rows.max() + 1)])
-    return float(np.sum(np.linalg.norm(np.diff(centres, axis=0), axis=1)))
+    gaps = np.linalg.norm(np.diff(centres, axis=0), axis=1)
+    return float(gaps.sum()), float(gaps.max())
 
 
 # One sentence per claim on why sphref differs, written after examining the runs.
@@ -177,9 +180,10 @@ def claims(runs):
             add("W6", "Wall max plastic strain at Y = 2e6 Pa", "2.04", f"{wy[2e6].strain('wall'):.2f}")
         if 5e6 in wy:
             case = wy[5e6]
-            length = wall_centreline_length(case.initial(), case.final(), 0.01)
-            add("W8", "Wall at Y = 5e6 Pa: stretched length and peak plastic strain", "> 2 m; ≈ 1.5",
-                f"{length:.2f} m; {case.strain('wall'):.2f}")
+            length, widest_gap = wall_centreline(case.initial(), case.final(), 0.01)
+            broken = f", broken (rows {widest_gap * 100:.0f} cm apart)" if widest_gap > 0.026 else ", intact"
+            add("W8", "Wall at Y = 5e6 Pa: stretched centreline length and peak plastic strain",
+                "> 2 m, intact; ≈ 1.5", f"{length:.2f} m{broken}; {case.strain('wall'):.2f}")
     if wl:
         case = next(iter(wl.values()))
         add("W7", "Wall at Y = 1e6 Pa over 100 ms: peak plastic strain", "up to 3.5",
@@ -201,9 +205,10 @@ def figures(runs, out):
     py = load_study(runs, "projectile-yield")
     wy = load_study(runs, "wall-yield")
 
-    def frames(cases, value, name, caption, n_frames=6):
+    def frames(cases, value, name, caption, n_frames=6, focus=None):
         if value in cases:
-            plot.plot_snapshots(cases[value].snapshots(), 0.01, out / name, n_frames=n_frames, title=caption)
+            plot.plot_snapshots(cases[value].snapshots(), 0.01, out / name, n_frames=n_frames, title=caption,
+                                focus=focus)
             made.append((name, caption))
 
     def shapes(cases, values, labels, name, caption, body=None):
@@ -246,7 +251,7 @@ def figures(runs, out):
     shapes(wy, [5e7, 2e7, 1e7, 5e6], ["Y = 5e7", "Y = 2e7", "Y = 1e7", "Y = 5e6"],
            "fig12_wall_final_shapes.png", "Fig. 12: final wall shapes")
     wl = load_study(runs, "wall-long")
-    frames(wl, 1e6, "fig13_wall_Y1e6_100ms.png", "Fig. 13: wall Y = 1 MPa to 100 ms", n_frames=7)
+    frames(wl, 1e6, "fig13_wall_Y1e6_100ms.png", "Fig. 13: wall Y = 1 MPa to 100 ms", n_frames=7, focus="wall")
     sweep_figures("wall-yield", "wall", "fig15_wall_cor.png", "fig14_wall_strain.png", "Figs. 14-15, wall Y sweep")
     return made
 

@@ -61,4 +61,13 @@ STUDIES += [
           PROJECTILE_RUN + ["materials.projectile.density=2700", "materials.wall.density=2700"]),
 ]
 
+WALL_INVESTIGATION_YIELDS = ("5e6", "5e7", "2e8", "6e8", "1e9")
+STUDIES += [
+    Study("wall-yield-alpha0.1", "Investigation: wall Y sweep with alpha = 0.1 (paper: 1.0)", "plastic-wall",
+          "materials.wall.yield_stress", WALL_INVESTIGATION_YIELDS, WALL_RUN + ["simulation.alpha=0.1"]),
+    Study("wall-yield-rho2700", "Investigation: wall Y sweep with rho0 = 2700 kg/m^3 (7850 elsewhere)",
+          "plastic-wall", "materials.wall.yield_stress", WALL_INVESTIGATION_YIELDS,
+          WALL_RUN + ["materials.projectile.density=2700", "materials.wall.density=2700"]),
+]
+
 BY_NAME = {study.name: study for study in STUDIES}

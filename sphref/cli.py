@@ -24,8 +24,9 @@ def _print_summary(summary, out_dir):
     if "projectile" in summary:
         cor = summary["coefficient_of_restitution"]
         if summary["separated"]:
+            direction = "" if summary["rebounded"] else "; it did NOT rebound: it went on through"
             print(f"  coefficient of restitution  {cor:.3f}  (projectile left contact at "
-                  f"{summary['last_contact_time'] * 1e3:.2f} ms)")
+                  f"{summary['last_contact_time'] * 1e3:.2f} ms{direction})")
         else:
             print("  coefficient of restitution  none: the projectile has not separated")
     strains = ", ".join(f"{k} {v:.3f}" for k, v in summary["max_plastic_strain"].items() if k != "overall")

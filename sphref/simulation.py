@@ -189,6 +189,7 @@ def run(scene, out_dir=None, progress=False):
         summary |= {
             "projectile": sim.projectile,
             "separated": separated,
+            "rebounded": bool(np.dot(v_final, v_initial) < 0),  # False: it went on through the wall
             "coefficient_of_restitution": diagnostics.coefficient_of_restitution(v_initial, v_final) if separated else None,
             "projectile_velocity_initial": v_initial.tolist(),
             "projectile_velocity_final": v_final.tolist(),

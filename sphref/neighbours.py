@@ -15,7 +15,6 @@ once per rebuild. ``benchmarks/README.md`` has the measured saving.
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse
 from scipy.spatial import cKDTree
 
 from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel_and_derivative
@@ -121,9 +120,17 @@ class NeighbourList:
         moved = x - self._reference
         return np.max(np.einsum("nk,nk->n", moved, moved)) > (0.5 * self.skin) ** 2
 
+    def _query(self, x, radius):
+        """Index pairs (i < j), each once, of the particles closer than ``radius``, (P, 2)."""
+        return cKDTree(x).query_pairs(radius, output_type="ndarray")
+
+    def _separations(self, x, i, j):
+        """r_a - r_b of the pairs, (d, P)."""
+        x_t = np.ascontiguousarray(x.T)
+        return np.take(x_t, i, axis=1) - np.take(x_t, j, axis=1)
+
     def _rebuild(self, x):
-        radius = SUPPORT_RADIUS_IN_H * self.h + self.skin
-        ij = cKDTree(x).query_pairs(radius, output_type="ndarray")
+        ij = self._query(x, SUPPORT_RADIUS_IN_H * self.h + self.skin)
         order = np.lexsort((ij[:, 1], ij[:, 0]))  # sorted pairs gather and scatter with better locality
         self._i, self._j = np.ascontiguousarray(ij[order, 0]), np.ascontiguousarray(ij[order, 1])
         self._same_body = self.body[self._i] == self.body[self._j]
@@ -136,8 +143,7 @@ class NeighbourList:
         if self._needs_rebuild(x):
             self._rebuild(x)
         i, j = self._i, self._j
-        x_t = np.ascontiguousarray(x.T)
-        x_ab = np.take(x_t, i, axis=1) - np.take(x_t, j, axis=1)
+        x_ab = self._separations(x, i, j)
         r_ab = np.sqrt(np.einsum("kp,kp->p", x_ab, x_ab))
         if np.any(r_ab == 0.0):
             a = i[np.argmin(r_ab)]

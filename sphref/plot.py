@@ -20,6 +20,27 @@ def _particle_squares(x, dx, values, norm, ax):
     return collection
 
 
+def _draw_strain_panels(panels, dx, path, figsize, title, sharey=False):
+    """One panel per (x, eps_p, (xlim, ylim), label), all on one plastic-strain colour scale."""
+    strain_max = max(float(np.max(strain, initial=0.0)) for _, strain, _, _ in panels)
+    norm = matplotlib.colors.Normalize(vmin=0.0, vmax=strain_max if strain_max > 0 else 1.0)
+    fig, axes = plt.subplots(1, len(panels), figsize=figsize, sharey=sharey, constrained_layout=True)
+    axes = np.atleast_1d(axes)
+    for ax, (x, strain, (xlim, ylim), label) in zip(axes, panels):
+        collection = _particle_squares(x, dx, strain, norm, ax)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        ax.set_aspect("equal")
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("x (m)")
+    axes[0].set_ylabel("y (m)")
+    fig.colorbar(collection, ax=axes, label="plastic strain $\\varepsilon^p$", shrink=0.8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def plot_snapshots(snapshots, dx, path, title="", n_frames=6, focus=None):
     """Bodies at ``n_frames`` instants, shaded by cumulative plastic strain, one shared colour bar.
 
@@ -34,26 +55,11 @@ def plot_snapshots(snapshots, dx, path, title="", n_frames=6, focus=None):
         names = [str(n) for n in frames[0]["body_names"]]
         all_x = np.concatenate([f["x"][f["body"] == names.index(focus)] for f in frames])
     lo, hi = all_x.min(axis=0) - dx, all_x.max(axis=0) + dx
-    strain_max = max(float(f["eps_p"].max()) for f in frames)
-    norm = matplotlib.colors.Normalize(vmin=0.0, vmax=strain_max if strain_max > 0 else 1.0)
+    limits = ((lo[0], hi[0]), (lo[1], hi[1]))
+    panels = [(f["x"], f["eps_p"], limits, f"t = {float(f['time']) * 1e3:.1f} ms") for f in frames]
     aspect = (hi[1] - lo[1]) / (hi[0] - lo[0])
-    width = 2.2 * len(frames)
-    fig, axes = plt.subplots(1, len(frames), figsize=(width + 1.2, min(2.2 * aspect, 7) + 0.8),
-                             sharey=True, constrained_layout=True)
-    axes = np.atleast_1d(axes)
-    for ax, frame in zip(axes, frames):
-        collection = _particle_squares(frame["x"], dx, frame["eps_p"], norm, ax)
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_aspect("equal")
-        ax.set_title(f"t = {float(frame['time']) * 1e3:.1f} ms", fontsize=9)
-        ax.set_xlabel("x (m)")
-    axes[0].set_ylabel("y (m)")
-    fig.colorbar(collection, ax=axes, label="plastic strain $\\varepsilon^p$", shrink=0.8)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    figsize = (2.2 * len(frames) + 1.2, min(2.2 * aspect, 7) + 0.8)
+    _draw_strain_panels(panels, dx, path, figsize, title, sharey=True)
 
 
 def plot_plastic_strain_history(history, body_names, path, title=""):
@@ -127,27 +133,15 @@ def plot_final_shapes(snapshots, labels, dx, path, body=None, title=""):
 
     ``body`` restricts each panel to one body (by name); each panel is centred on what it shows.
     """
-    frames = []
+    shapes = []
     for snapshot in snapshots:
         names = [str(n) for n in snapshot["body_names"]]
         mask = np.ones(len(snapshot["x"]), bool) if body is None else snapshot["body"] == names.index(body)
-        frames.append((snapshot["x"][mask], snapshot["eps_p"][mask]))
-    strain_max = max(float(e.max(initial=0.0)) for _, e in frames)
-    norm = matplotlib.colors.Normalize(vmin=0.0, vmax=strain_max if strain_max > 0 else 1.0)
-    half_span = max(float(np.ptp(x, axis=0).max()) for x, _ in frames) / 2 + dx
-    fig, axes = plt.subplots(1, len(frames), figsize=(2.6 * len(frames) + 1.2, 3.4), constrained_layout=True)
-    axes = np.atleast_1d(axes)
-    for ax, (x, strain), label in zip(axes, frames, labels):
-        collection = _particle_squares(x, dx, strain, norm, ax)
+        shapes.append((snapshot["x"][mask], snapshot["eps_p"][mask]))
+    half_span = max(float(np.ptp(x, axis=0).max()) for x, _ in shapes) / 2 + dx
+    panels = []
+    for (x, strain), label in zip(shapes, labels):
         centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
-        ax.set_xlim(centre[0] - half_span, centre[0] + half_span)
-        ax.set_ylim(centre[1] - half_span, centre[1] + half_span)
-        ax.set_aspect("equal")
-        ax.set_title(label, fontsize=9)
-        ax.set_xlabel("x (m)")
-    axes[0].set_ylabel("y (m)")
-    fig.colorbar(collection, ax=axes, label="plastic strain $\\varepsilon^p$", shrink=0.85)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+        limits = ((centre[0] - half_span, centre[0] + half_span), (centre[1] - half_span, centre[1] + half_span))
+        panels.append((x, strain, limits, label))
+    _draw_strain_panels(panels, dx, path, (2.6 * len(panels) + 1.2, 3.4), title)

@@ -204,7 +204,7 @@ def run(mode, out_dir):
               b["energy"]["viscous_work"] / b["E0"], b["energy"]["artificial_stress_work"] / b["E0"],
               b["residual_end"], b["max_residual_contact"], b["max_residual"]) for b in bars],
             [".5f", ".4g", ".4f", ".4f", ".4f", "+.4f", "+.4f", ".2e", ".2e"])
-        p, E = elastic.particles, elastic.summary["energy"]
+        E = elastic.summary["energy"]
         scene_residual = float(np.max(np.abs(elastic.history["residual"]))) / E["initial"]
     peak_stress = MATERIAL.density * bar_speed() * IMPACT_SPEED / 2.0  # 1-D theory: rho_0 c (v0 / 2)
     ledger_note = (

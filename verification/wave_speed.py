@@ -30,9 +30,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from sphref.integrator import RateSettings, improved_euler_step
-from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel, kernel_gradient
 from sphref.material import Material
-from sphref.neighbours import NeighbourList, PairScatter, Pairs
+from sphref.neighbours import NeighbourList
 from sphref.particles import build_particles
 from sphref.scene import scene_from_dict
 from verification.record import (CheckResult, Stopwatch, markdown_table, new_figure, observed_order,
@@ -62,31 +61,18 @@ class PeriodicColumnNeighbours(NeighbourList):
         super().__init__(h, body, skin)
         self.Ly = Ly
 
-    def _rebuild(self, x):
-        radius = SUPPORT_RADIUS_IN_H * self.h + self.skin
+    def _query(self, x, radius):
         if 2.0 * radius >= self.Ly:
             raise ValueError(f"periodic column too narrow: Ly = {self.Ly} must exceed 2 (2h + skin) = {2 * radius}")
         wrapped = x.copy()
         wrapped[:, 1] = np.mod(wrapped[:, 1], self.Ly)
         wrapped[wrapped[:, 1] >= self.Ly, 1] = 0.0  # np.mod can round up to Ly itself
-        ij = cKDTree(wrapped, boxsize=[0.0, self.Ly]).query_pairs(radius, output_type="ndarray")  # 0: not periodic in x
-        self._i, self._j = np.ascontiguousarray(ij[:, 0]), np.ascontiguousarray(ij[:, 1])
-        self._same_body = self.body[self._i] == self.body[self._j]
-        self._scatter = PairScatter(self._i, self._j, len(x))
-        self._reference = x.copy()
-        self.builds += 1
+        return cKDTree(wrapped, boxsize=[0.0, self.Ly]).query_pairs(radius, output_type="ndarray")  # 0: not periodic in x
 
-    def pairs(self, x):
-        if self._needs_rebuild(x):
-            self._rebuild(x)
-        i, j = self._i, self._j
-        x_t = np.ascontiguousarray(x.T)
-        x_ab = np.take(x_t, i, axis=1) - np.take(x_t, j, axis=1)
-        x_ab[1] -= self.Ly * np.round(x_ab[1] / self.Ly)
-        r_ab = np.sqrt(np.einsum("kp,kp->p", x_ab, x_ab))
-        d = x.shape[1]
-        return Pairs(i=i, j=j, x_ab=x_ab, r_ab=r_ab, W_ab=kernel(r_ab, self.h, d),
-                     gradW_ab=kernel_gradient(x_ab, r_ab, self.h, d), same_body=self._same_body, scatter=self._scatter)
+    def _separations(self, x, i, j):
+        x_ab = super()._separations(x, i, j)
+        x_ab[1] -= self.Ly * np.round(x_ab[1] / self.Ly)  # minimum image in y
+        return x_ab
 
 
 def wave_speeds(material=MATERIAL):
@@ -210,7 +196,7 @@ def run(mode, out_dir):
             finest["front_speed"], c, TOLERANCE, "relative", REASON, seconds=watch.seconds,
             order=order, order_note="of the front-speed error against dx (pulse width fixed)",
             details=f"{kind.capitalize()} pulse, {symbol} = {c:.2f} m/s:\n\n" + table
-            + f"\n\nSelf-convergence order of the front speed (Richardson, last three resolutions): "
+            + "\n\nSelf-convergence order of the front speed (Richardson, last three resolutions): "
             + (f"{self_order:.2f}" if self_order is not None else "–")
             + ". The error against the analytic speed tends to a non-zero limit (see below), so its observed "
               "order describes the approach to that biased limit, not to the analytic speed."))

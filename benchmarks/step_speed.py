@@ -77,6 +77,7 @@ CASES = [
     ("plastic-projectile 10 mm", "plastic-projectile", []),
     ("plastic-projectile 10 mm, no artificial stress", "plastic-projectile", ["simulation.artificial_stress=false"]),
     ("plastic-projectile 10 mm, k-d tree at every evaluation", "plastic-projectile", ["simulation.neighbour_skin=0"]),
+    ("plastic-projectile 10 mm, Verlet skin 0.3 h", "plastic-projectile", ["simulation.neighbour_skin=0.3"]),
     ("plastic-wall 10 mm", "plastic-wall", []),
     ("plastic-projectile 5 mm", "plastic-projectile", ["simulation.resolution=0.005"]),
     ("plastic-wall 5 mm", "plastic-wall", ["simulation.resolution=0.005"]),

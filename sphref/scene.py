@@ -76,7 +76,7 @@ class SimulationSettings:
     projectile: str = "projectile"  # body whose coefficient of restitution is reported; "" for none
     stop_when_separated: bool = False  # end the run once the projectile has left contact for good
     separation_hold: float = 1e-3  # time out of contact that counts as "for good" (s)
-    neighbour_skin: float = 0.3  # Verlet-list skin in units of h; 0 searches afresh at every evaluation
+    neighbour_skin: float = 0.1  # Verlet-list skin in units of h; 0 searches afresh at every evaluation
 
 
 @dataclass

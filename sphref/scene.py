@@ -74,7 +74,7 @@ class SimulationSettings:
     artificial_stress_exponent: float = 4.0  # its exponent n in f_ab^n (Gray et al.: 4)
     gravity: list[float] = field(default_factory=list)  # body force g (m/s^2), (d,); empty: none
     projectile: str = "projectile"  # body whose coefficient of restitution is reported; "" for none
-    stop_when_separated: bool = False  # end the run once the projectile has left contact for good
+    stop_when_separated: bool = False  # end the run once the projectile is out of contact and moving back
     separation_hold: float = 1e-3  # time out of contact that counts as "for good" (s)
     neighbour_skin: float = 0.1  # Verlet-list skin in units of h; 0 searches afresh at every evaluation
 

@@ -131,8 +131,9 @@ def run(scene, out_dir=None, progress=False):
             if t >= sim.end_time * (1 - 1e-12):
                 break
             if (sim.stop_when_separated and last_contact is not None and not contact
-                    and t - last_contact >= sim.separation_hold):
-                break
+                    and t - last_contact >= sim.separation_hold
+                    and np.dot(diagnostics.centre_of_mass_velocity(p, projectile_mask), v_initial) < 0):
+                break  # out of contact for the hold time and moving back: it will not meet the wall again
             record = improved_euler_step(p, settings, sim.cfl, neighbours, max_dt=sim.end_time - t)
             if sim.projectile:
                 contact = diagnostics.in_contact(record.rates.pairs, projectile_id, p.body)

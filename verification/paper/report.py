@@ -99,8 +99,39 @@ def wall_centreline(initial, final, dx):
     return float(gaps.sum()), float(gaps.max())
 
 
-# One sentence per claim on why sphref differs, written after examining the runs.
-EXPLANATIONS = {}
+# One sentence per claim on why sphref differs, written after examining the runs of 2026-12-13 (10 mm
+# unless stated; the "Investigations" tables below hold the numbers they cite).
+EXPLANATIONS = {
+    "P1": "Lower throughout: the artificial viscosity (α = 1, β = 2, as in the paper) removes 43–79 % of the "
+          "initial energy, at the impact and in the wall's vibration; with ρ₀ = 2700 the range is the same.",
+    "P2": "The viscosity takes 46 % of the energy even with no plasticity; ρ₀ = 2700 gives 0.697 too.",
+    "P3": "Below 5e6 Pa the COR is flat (0.518–0.528), so where its minimum falls is within that spread.",
+    "P4": "As P1: the level of the plateau is set by the viscous losses.",
+    "P5": "The projectile is loaded harder than the paper's: its yield thresholds scale with the inertial "
+          "stress ρ₀v², and ρ₀ (not given by the paper) is 7850 here; with 2700 the strain at 2e7 Pa falls "
+          "from 0.81 to 0.26.",
+    "P6": "As P5.",
+    "P7": "Agrees.",
+    "P8": "The artificial viscosity, not plasticity, does most of the dissipating: its shear stress, about "
+          "ρ₀ α c₀ h |∇v|, exceeds Y at the impact's strain rates, so a soft projectile flows as a viscous body.",
+    "P9": "The wall is slower to load and unload than the paper's; with ρ₀ = 2700 the projectile turns "
+          "earlier (see Investigations), as a lighter system should.",
+    "H1": "Hardening lowers the strain monotonically, as in the paper, but by less: strains are larger overall (P5).",
+    "H2": "Both larger than the paper's 0.95, as P5; the hardening case is again the softer one.",
+    "S1": "Agrees: over 97 % of the 1000 rad/s spin is gone after the impact.",
+    "W1": "The plastic strain at these Y sits in the fixed end rows, where the clamped corners concentrate "
+          "stress at the particle scale; with ρ₀ = 2700 there is none at 1e9 Pa.",
+    "W5": "As P2, plus plastic work at the fixed ends (W1).",
+    "W2": "Larger, and not converged: 2.15 at 5 mm. A one-particle maximum at a clamped corner.",
+    "W3": "Larger and later: the wall moves more slowly (ρ₀, P9) and the maximum is not converged (W2).",
+    "W4": "Close to the paper's, at a yield stress of the same order.",
+    "W6": "Not trustworthy: in this run the artificial stress does work equal to 69 % of the initial "
+          "energy and the ledger's residual is −20 %; at strains above about 2 the artificial stress "
+          "injects energy.",
+    "W7": "As W6.",
+    "W8": "The wall stretches less far than the paper's at this Y, and its strain is concentrated (W6).",
+    "W10": "At Y = 5e6 Pa the projectile is still held in the pocket the wall forms around it at 40 ms.",
+}
 
 
 def claims(runs):
@@ -256,6 +287,59 @@ def figures(runs, out):
     return made
 
 
+def investigation_tables(runs):
+    """Markdown tables: each headline Y at the baseline and with one setting changed."""
+    lines = []
+    for body, base, variants in (
+        ("projectile", "projectile-yield", ("projectile-yield-rho2700", "projectile-yield-alpha0.1", "projectile-yield-5mm")),
+        ("wall", "wall-yield", ("wall-yield-rho2700", "wall-yield-alpha0.1", "wall-yield-5mm")),
+    ):
+        studies = {name: load_study(runs, name) for name in (base,) + variants}
+        labels = {base: "baseline", variants[0]: "ρ₀ = 2700", variants[1]: "α = 0.1", variants[2]: "5 mm"}
+        values = sorted({v for name in variants for v in studies[name]})
+        if not values:
+            continue
+        header = "| Y (Pa) | " + " | ".join(labels[n] for n in studies) + " |"
+        lines += [f"**{body.capitalize()} Y sweep: COR / max ε_p / time the projectile turns back (ms) / "
+                  "viscous and artificial-stress work (% of initial energy)**", "", header,
+                  "|---|" + "---|" * len(studies)]
+        for y in values:
+            cells = []
+            for name in studies:
+                case = studies[name].get(y)
+                if case is None:
+                    cells.append("—")
+                    continue
+                energy = case.summary["energy"]
+                turned = time_projectile_stops(case.history)
+                through = " (went through)" if case.summary["projectile_velocity_final"][0] < 0 else ""
+                cells.append(f"{_fmt(case.cor)}{through} / {case.strain(body):.2f} / {_milliseconds(turned)} / "
+                             f"{100 * energy['viscous_work'] / energy['initial']:.0f}, "
+                             f"{100 * energy['artificial_stress_work'] / energy['initial']:.0f}")
+            lines.append(f"| {y:g} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return lines
+
+
+INVESTIGATION_TEXT = """What the investigations show (numbers in the tables above):
+
+- **Density.** The paper does not give ρ₀. With 2700 kg/m³ instead of 7850 the projectile turns back
+  earlier, plasticity sets in at lower strain (Y = 2e7 Pa: ε_p 0.26 instead of 0.81) and the wall stays
+  elastic at Y = 1e9 Pa, all closer to the paper; the COR levels barely move. The density therefore
+  explains much of the shift of the yield-stress thresholds, not the lower COR. sphref keeps 7850
+  (DESIGN.md item 1) rather than fit ρ₀ to the paper.
+- **Artificial viscosity.** It removes about half of the impact energy. A tenth of it (α = 0.1) is not a
+  usable alternative: the runs become unstable — the artificial stress then does work of up to twice the
+  initial energy, and the elastoplastic wall breaks and lets the projectile through for Y ≤ 2e8 Pa.
+- **Resolution.** At 5 mm the maximum plastic strains roughly double (wall Y = 2e8 Pa: 0.95 → 2.15): the
+  maximum is a one-particle extreme at a stress concentration (clamped corners, projectile corners)
+  and is not converged at the paper's 10 mm. The CORs move by up to 0.1.
+- **Tensile instability.** Without the artificial stress the wall breaks at the impact point
+  (README, decision 6); with it, runs with strains above about 2 (wall Y ≤ 2e6 Pa) gain energy from it
+  (artificial-stress work up to 69 % of the initial energy), so those cases are qualitative only.
+"""
+
+
 def compute_times(runs):
     rows = []
     total = 0.0
@@ -285,6 +369,7 @@ def write_report(runs, here):
         "|---|---|---|---|",
     ]
     lines += [f"| {c} | {p} | {m} | {e} |" for c, p, m, e in claims(runs)]
+    lines += ["", "## Investigations of the differences", ""] + investigation_tables(runs) + [INVESTIGATION_TEXT]
     lines += ["", "## Compute time", "", "| study | cases | run time (s, sum over cases) |", "|---|---|---|"]
     time_rows, total = compute_times(runs)
     lines += [f"| {name} | {n} | {seconds:.0f} |" for name, n, seconds in time_rows]

@@ -333,10 +333,14 @@ INVESTIGATION_TEXT = """What the investigations show (numbers in the tables abov
   initial energy, and the elastoplastic wall breaks and lets the projectile through for Y ≤ 2e8 Pa.
 - **Resolution.** At 5 mm the maximum plastic strains roughly double (wall Y = 2e8 Pa: 0.95 → 2.15): the
   maximum is a one-particle extreme at a stress concentration (clamped corners, projectile corners)
-  and is not converged at the paper's 10 mm. The CORs move by up to 0.1.
+  and is not converged at the paper's 10 mm. The CORs move by up to 0.12. Worse, with the elastic
+  projectile (Y = 1e8 Pa) at 5 mm the elastic wall tears off its clamps at about 8 ms and flies away
+  with the projectile following it (COR 0.10, "went through"): the clamp of Sec. 3, a single fixed
+  particle row, holds at 10 mm but not at 5 mm, where the row is half as thick.
 - **Tensile instability.** Without the artificial stress the wall breaks at the impact point
-  (README, decision 6); with it, runs with strains above about 2 (wall Y ≤ 2e6 Pa) gain energy from it
-  (artificial-stress work up to 69 % of the initial energy), so those cases are qualitative only.
+  (README, decision 6); with it, the artificial stress does work of 7–31 % of the initial energy in
+  the projectile cases, and up to 69 % in the wall cases with strains above about 2 (Y ≤ 2e6 Pa), so
+  those cases are qualitative only.
 """
 
 

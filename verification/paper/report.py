@@ -374,7 +374,11 @@ def write_report(runs, here):
     ]
     lines += [f"| {c} | {p} | {m} | {e} |" for c, p, m, e in claims(runs)]
     lines += ["", "## Investigations of the differences", ""] + investigation_tables(runs) + [INVESTIGATION_TEXT]
-    lines += ["", "## Compute time", "", "| study | cases | run time (s, sum over cases) |", "|---|---|---|"]
+    lines += ["", "## Compute time", "",
+              "Run time of each case as its summary.json records it, summed per study. The cases ran two at a",
+              "time on this 2-core machine, at times beside other work, so these overstate the one-core cost",
+              "(benchmarks/README.md has the clean per-step figures).", "",
+              "| study | cases | run time (s, sum over cases) |", "|---|---|---|"]
     time_rows, total = compute_times(runs)
     lines += [f"| {name} | {n} | {seconds:.0f} |" for name, n, seconds in time_rows]
     lines += [f"| **all** | | **{total:.0f}** |", "", "## Figures", ""]

@@ -23,13 +23,13 @@ from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel_and_derivative
 class PairScatter:
     """Segment sums over a fixed pair list: out[a] = sum of term_a over pairs (a, .) + term_b over (., a).
 
-    One ``np.bincount`` per tensor component, over the concatenated first and second members of
-    the pairs (that index array is built once per pair list).
+    Two ``np.bincount`` calls per tensor component, one over the first and one over the second members
+    of the pairs (cheaper than one call over the two concatenated: benchmarks/README.md).
     """
 
     def __init__(self, i, j, n_particles):
         self.n_particles = n_particles
-        self._owners = np.concatenate([i, j])
+        self._first, self._second = i, j
 
     def __call__(self, term_a, term_b):
         """term_a, term_b: (..., P) pair terms; returns the (N, ...) per-particle sums."""
@@ -37,11 +37,11 @@ class PairScatter:
         n_components, n_pairs = int(np.prod(components, dtype=int)), term_a.shape[-1]
         flat_a = term_a.reshape(n_components, n_pairs)
         flat_b = term_b.reshape(n_components, n_pairs)
-        sums = np.empty((self.n_particles, len(flat_a)))
-        for k in range(len(flat_a)):
-            weights = np.concatenate([flat_a[k], flat_b[k]])
-            sums[:, k] = np.bincount(self._owners, weights=weights, minlength=self.n_particles)
-        return sums.reshape((self.n_particles,) + components)
+        n = self.n_particles
+        sums = np.empty((n, n_components))
+        for k in range(n_components):
+            sums[:, k] = np.bincount(self._first, flat_a[k], minlength=n) + np.bincount(self._second, flat_b[k], minlength=n)
+        return sums.reshape((n,) + components)
 
 
 @dataclass

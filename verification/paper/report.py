@@ -336,7 +336,9 @@ INVESTIGATION_TEXT = """What the investigations show (numbers in the tables abov
   and is not converged at the paper's 10 mm. The CORs move by up to 0.12. Worse, with the elastic
   projectile (Y = 1e8 Pa) at 5 mm the elastic wall tears off its clamps at about 8 ms and flies away
   with the projectile following it (COR 0.10, "went through"): the clamp of Sec. 3, a single fixed
-  particle row, holds at 10 mm but not at 5 mm, where the row is half as thick.
+  particle row, holds at 10 mm but not at 5 mm. A clamp of the paper's physical thickness (two 5 mm
+  rows) tears off just the same, at about 8 ms: the wall fails at the clamp's edge, where the membrane
+  stress concentrates, not for want of clamp.
 - **Tensile instability.** Without the artificial stress the wall breaks at the impact point
   (README, decision 6); with it, the artificial stress does work of 7–31 % of the initial energy in
   the projectile cases, and up to 69 % in the wall cases with strains above about 2 (Y ≤ 2e6 Pa), so

@@ -10,6 +10,9 @@ deviatoric energy (m/rho) S:S/(4G) changes with rho while the stress power has n
 """
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 
 def centre_of_mass_velocity(particles, mask):
@@ -52,3 +55,33 @@ def in_contact(pairs, body_id, body):
     """True if any pair joins a particle of body ``body_id`` to a particle of another body."""
     cross = ~pairs.same_body & pairs.interacting
     return bool(np.any(body[pairs.i[cross]] == body_id) or np.any(body[pairs.j[cross]] == body_id))
+
+
+def count_pieces(x, support_radius):
+    """Number of connected pieces of a body: components of the graph joining particles closer than 2h.
+
+    Two particles farther apart than the kernel support never interact again in an updated-Lagrangian
+    SPH body, so a body whose graph falls into several components has come apart. sphref has no
+    fracture model, so for any of its bodies that is numerical fracture.
+    """
+    if len(x) < 2:
+        return len(x)
+    pairs = cKDTree(x).query_pairs(support_radius, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(x), len(x)))
+    return int(connected_components(graph, directed=False)[0])
+
+
+def plastic_strain_exceeded(eps_p, m, fraction):
+    """The plastic strain that ``fraction`` of a body's mass (its undeformed area) reaches or exceeds.
+
+    A quantile of the strain distribution: unlike the maximum, a one-particle extreme, it is an
+    integral over a fixed share of the body and so has a limit as the particles are refined.
+    """
+    order = np.argsort(eps_p)[::-1]
+    share = np.cumsum(m[order]) / m.sum()
+    return float(eps_p[order][np.searchsorted(share, fraction * (1 - 1e-12))])
+
+
+def mean_plastic_strain(eps_p, m):
+    """Mass-weighted (undeformed-area-weighted) mean cumulative plastic strain of a body."""
+    return float(m @ eps_p / m.sum())

@@ -108,10 +108,15 @@ class StepRecord:
     """What one step dissipated and the rates it started from."""
 
     dt: float
-    plastic_work: float  # energy removed from elastic storage by the committed return mapping
+    plastic_dissipation: np.ndarray  # (N,) energy each particle's committed return mapping removed from elastic storage
     viscous_work: float  # energy removed by the artificial viscosity, trapezoidal in time
     artificial_stress_work: float  # work done by the artificial stress, trapezoidal in time
     rates: Rates  # rates at the start of the step
+
+    @property
+    def plastic_work(self):
+        """Energy removed from elastic storage by this step's return mapping, all particles."""
+        return float(self.plastic_dissipation.sum())
 
 
 def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf):
@@ -142,18 +147,18 @@ def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf):
     p.v = p.v + 0.5 * dt * (k0.dvdt + k1.dvdt)
     p.rho = p.rho + 0.5 * dt * (k0.drhodt + k1.drhodt)
     S_trial = p.S + 0.5 * dt * (k0.dSdt + k1.dSdt)
-    plastic_work = 0.0
+    plastic_dissipation = np.zeros(p.n)
     if plastic.size:
         returned = radial_return(S_trial[plastic], p.sigma_y[plastic], p.G[plastic], p.H[plastic])
         released = np.einsum("nij,nij->n", S_trial[plastic], S_trial[plastic]) - np.einsum(
             "nij,nij->n", returned.S, returned.S
         )
-        plastic_work = float(np.sum(p.m[plastic] / p.rho[plastic] * released / (4.0 * p.G[plastic])))
+        plastic_dissipation[plastic] = p.m[plastic] / p.rho[plastic] * released / (4.0 * p.G[plastic])
         S_trial[plastic] = returned.S
         p.eps_p[plastic] += returned.delta_eps_p  # Eq. (13)
         p.sigma_y[plastic] = returned.sigma_y  # Eq. (14)
     p.S = S_trial
     viscous_work = 0.5 * dt * (k0.viscous_power + k1.viscous_power)
     artificial_stress_work = 0.5 * dt * (k0.artificial_stress_power + k1.artificial_stress_power)
-    return StepRecord(dt=dt, plastic_work=plastic_work, viscous_work=viscous_work,
+    return StepRecord(dt=dt, plastic_dissipation=plastic_dissipation, viscous_work=viscous_work,
                       artificial_stress_work=artificial_stress_work, rates=k0)

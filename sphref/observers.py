@@ -1,0 +1,346 @@
+"""Observers of a run: each watches the steps for one concern and owns its share of summary.json.
+
+The run loop (:func:`sphref.simulation.run`) only steps the particles; everything else a run does,
+recording the history, writing snapshots, tracking contact and separation, checking that the state
+is finite and that bodies hold together, timing, is an observer with the same five hooks:
+
+- ``start(run)``: at t = 0, before the first step;
+- ``stop_requested(run)``: before each step; True ends the run normally;
+- ``after_step(run)``: after each step; raising :class:`RunFailed` ends the run as failed, and the
+  observers after the one that raised do not see that step;
+- ``finish(run)``: once at the end, also after a failure (``run.error`` is then set);
+- ``summary(run)``: a dict merged into summary.json.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm import tqdm
+
+from sphref import diagnostics, io
+from sphref.kernel import SUPPORT_RADIUS_IN_H
+
+WORK_TERMS = ("plastic_work", "viscous_work", "artificial_stress_work")
+
+
+class RunFailed(RuntimeError):
+    """Raised by an observer when the run cannot go on; its message names the problem."""
+
+
+@dataclass
+class RunState:
+    """What the observers see: the particles, the clock and the work done so far."""
+
+    scene: object
+    particles: object
+    t: float = 0.0
+    step: int = 0
+    record: object = None  # StepRecord of the last step (None before the first)
+    work: dict = field(default_factory=lambda: dict.fromkeys(WORK_TERMS, 0.0))
+    error: str | None = None
+
+    def advance(self, record):
+        self.record = record
+        self.t += record.dt
+        self.step += 1
+        for key in WORK_TERMS:
+            self.work[key] += getattr(record, key)
+
+
+class Observer:
+    """Base class: every hook does nothing."""
+
+    def start(self, run):
+        pass
+
+    def stop_requested(self, run):
+        return False
+
+    def after_step(self, run):
+        pass
+
+    def finish(self, run):
+        pass
+
+    def summary(self, run):
+        return {}
+
+
+class Schedule:
+    """Fires at t = 0, interval, 2 interval, ... (each at the first observation at or after it)."""
+
+    def __init__(self, interval):
+        self.interval, self.next = interval, 0.0
+
+    def due(self, t):
+        if t >= self.next - 1e-15:
+            self.next += self.interval
+            return True
+        return False
+
+
+class FiniteState(Observer):
+    """Stops the run when a non-finite value appears, naming the step, the particle and its body."""
+
+    def after_step(self, run):
+        p = run.particles
+        bad = ~(np.isfinite(p.x).all(axis=1) & np.isfinite(p.v).all(axis=1) & np.isfinite(p.rho)
+                & np.isfinite(p.S).all(axis=(1, 2)))
+        if bad.any():
+            a = int(np.flatnonzero(bad)[0])
+            raise RunFailed(f"non-finite state at step {run.step} (t = {run.t:.6g} s) in particle {a} "
+                            f"of body '{p.body_names[p.body[a]]}'")
+
+
+def history_columns(body_names):
+    columns = ["time", "step", "dt", "kinetic", "elastic", *WORK_TERMS, "residual", "contact"]
+    for name in body_names:
+        columns += [f"vx_{name}", f"vy_{name}", f"max_eps_p_{name}"]
+    return columns
+
+
+class History(Observer):
+    """history.csv rows at every output interval and at the end; owns the energy ledger of the summary."""
+
+    def __init__(self, particles, out_dir, interval, contact=None):
+        self.columns = history_columns(particles.body_names)
+        self.rows = []
+        self.writer = io.HistoryWriter(out_dir / "history.csv", self.columns) if out_dir else None
+        self.schedule = Schedule(interval)
+        self.contact = contact
+        self.initial_energy = diagnostics.kinetic_energy(particles) + diagnostics.elastic_energy(particles)
+
+    def _row(self, run):
+        p, work = run.particles, run.work
+        kinetic, elastic = diagnostics.kinetic_energy(p), diagnostics.elastic_energy(p)
+        residual = (self.initial_energy + work["artificial_stress_work"] - kinetic - elastic
+                    - work["plastic_work"] - work["viscous_work"])
+        row = dict(time=run.t, step=run.step, dt=run.record.dt if run.record else 0.0, kinetic=kinetic,
+                   elastic=elastic, **work, residual=residual,
+                   contact=int(self.contact.in_contact if self.contact else False))
+        for name in p.body_names:
+            mask = p.body_mask(name)
+            velocity = diagnostics.centre_of_mass_velocity(p, mask)
+            row[f"vx_{name}"], row[f"vy_{name}"] = float(velocity[0]), float(velocity[1])
+            row[f"max_eps_p_{name}"] = diagnostics.max_plastic_strain(p, mask)
+        self.rows.append(row)
+        if self.writer:
+            self.writer.write(row)
+
+    def start(self, run):
+        self._row(run)
+        self.schedule.due(run.t)
+
+    def after_step(self, run):
+        if self.schedule.due(run.t):
+            self._row(run)
+
+    def finish(self, run):
+        if run.error is None and self.rows[-1]["time"] != run.t:
+            self._row(run)  # the final state is always in the history
+        if self.writer:
+            self.writer.close()
+
+    def history(self):
+        return {c: np.array([r[c] for r in self.rows], dtype=float) for c in self.columns}
+
+    def summary(self, run):
+        final = self.rows[-1]
+        return {"energy": {
+            "initial": self.initial_energy,
+            **{key: final[key] for key in ("kinetic", "elastic", *WORK_TERMS, "residual")},
+            "residual_fraction": final["residual"] / self.initial_energy if self.initial_energy else None,
+        }}
+
+
+class Snapshots(Observer):
+    """An .npz snapshot of the state at every snapshot interval, from t = 0."""
+
+    def __init__(self, out_dir, interval):
+        self.directory = out_dir / "snapshots" if out_dir else None
+        self.schedule = Schedule(interval)
+        self.count = 0
+
+    def _write(self, run):
+        if self.directory:
+            io.write_snapshot(io.snapshot_path(self.directory, self.count), run.particles, run.t, run.step)
+        self.count += 1
+
+    def start(self, run):
+        if self.schedule.due(run.t):
+            self._write(run)
+
+    def after_step(self, run):
+        if self.schedule.due(run.t):
+            self._write(run)
+
+
+class Contact(Observer):
+    """Contact of the projectile with the other bodies, its separation, rebound and restitution.
+
+    With ``simulation.stop_when_separated`` it ends the run once the projectile has been out of
+    contact for ``simulation.separation_hold`` and is moving back: it will not meet the wall again.
+    """
+
+    def __init__(self, particles, simulation):
+        self.sim = simulation
+        self.body_id = particles.body_names.index(simulation.projectile)
+        self.mask = particles.body == self.body_id
+        self.v_initial = diagnostics.centre_of_mass_velocity(particles, self.mask)
+        self.in_contact = False
+        self.first_contact = self.last_contact = self.turned_back = None
+
+    def _velocity(self, run):
+        return diagnostics.centre_of_mass_velocity(run.particles, self.mask)
+
+    def _separated(self, run):
+        return (self.last_contact is not None and not self.in_contact
+                and run.t - self.last_contact >= self.sim.separation_hold)
+
+    def after_step(self, run):
+        t_start = run.t - run.record.dt  # the rates, hence the pairs, are those at the start of the step
+        self.in_contact = diagnostics.in_contact(run.record.rates.pairs, self.body_id, run.particles.body)
+        if self.in_contact:
+            self.first_contact = t_start if self.first_contact is None else self.first_contact
+            self.last_contact = run.t
+        if self.turned_back is None and self.first_contact is not None and self._velocity(run) @ self.v_initial <= 0:
+            self.turned_back = run.t
+
+    def stop_requested(self, run):
+        return (self.sim.stop_when_separated and self._separated(run)
+                and self._velocity(run) @ self.v_initial < 0)
+
+    def summary(self, run):
+        separated = self._separated(run)
+        v_final = self._velocity(run)
+        return {
+            "projectile": self.sim.projectile,
+            "separated": bool(separated),
+            "rebounded": bool(v_final @ self.v_initial < 0),  # False: it went on through the wall
+            "coefficient_of_restitution":
+                diagnostics.coefficient_of_restitution(self.v_initial, v_final) if separated else None,
+            "projectile_velocity_initial": self.v_initial.tolist(),
+            "projectile_velocity_final": v_final.tolist(),
+            "first_contact_time": self.first_contact,
+            "last_contact_time": self.last_contact,
+            "turn_back_time": self.turned_back,
+        }
+
+
+class Integrity(Observer):
+    """Checks at every snapshot interval and at the end that each body is still one piece.
+
+    No body in sphref can fail (there is no fracture model), so a body that comes apart has broken
+    numerically; the summary says which, into how many pieces, and when it was first seen.
+    """
+
+    def __init__(self, particles, interval):
+        self.schedule = Schedule(interval)
+        self.radius = SUPPORT_RADIUS_IN_H * particles.h
+        self.pieces = {name: 1 for name in particles.body_names}
+        self.broken_at = {name: None for name in particles.body_names}
+
+    def _check(self, run):
+        p = run.particles
+        for name in p.body_names:
+            pieces = diagnostics.count_pieces(p.x[p.body_mask(name)], self.radius)
+            if pieces > 1 and self.broken_at[name] is None:
+                self.broken_at[name] = run.t
+            self.pieces[name] = max(self.pieces[name], pieces)
+
+    def start(self, run):
+        if self.schedule.due(run.t):
+            self._check(run)
+
+    def after_step(self, run):
+        if self.schedule.due(run.t):
+            self._check(run)
+
+    def finish(self, run):
+        if run.error is None:
+            self._check(run)
+
+    def summary(self, run):
+        return {"intact": {name: self.broken_at[name] is None for name in self.pieces},
+                "pieces": dict(self.pieces), "broken_at": dict(self.broken_at)}
+
+
+class Measures(Observer):
+    """Measures of each body that, unlike the maximum plastic strain, converge under refinement.
+
+    Per body: the plastically dissipated energy; the plastic strain reached or exceeded by 1 % and
+    by 5 % of the body's mass; the mass-weighted mean plastic strain; the peak displacement of any of
+    its particles from where it started (for the wall, its peak deflection). Fixed particles hold
+    the boundary condition and are left out.
+    """
+
+    def __init__(self, particles):
+        self.x0 = particles.x.copy()
+        self.names = particles.body_names
+        self.free = {name: particles.body_mask(name) & ~particles.fixed for name in self.names}
+        self.dissipated = dict.fromkeys(self.names, 0.0)
+        self.peak_displacement = dict.fromkeys(self.names, 0.0)
+
+    def after_step(self, run):
+        p = run.particles
+        displacement = np.sqrt(np.einsum("nk,nk->n", p.x - self.x0, p.x - self.x0))
+        for name, free in self.free.items():
+            self.dissipated[name] += float(run.record.plastic_dissipation[free].sum())
+            self.peak_displacement[name] = max(self.peak_displacement[name], float(displacement[free].max(initial=0.0)))
+
+    def summary(self, run):
+        p = run.particles
+        measures = {}
+        for name, free in self.free.items():
+            eps_p, m = p.eps_p[free], p.m[free]
+            measures[name] = {
+                "plastic_dissipation": self.dissipated[name],
+                "plastic_strain_exceeded_by_1_percent": diagnostics.plastic_strain_exceeded(eps_p, m, 0.01),
+                "plastic_strain_exceeded_by_5_percent": diagnostics.plastic_strain_exceeded(eps_p, m, 0.05),
+                "mean_plastic_strain": diagnostics.mean_plastic_strain(eps_p, m),
+                "peak_displacement": self.peak_displacement[name],
+            }
+        max_strain = {name: diagnostics.max_plastic_strain(p, p.body_mask(name)) for name in self.names}
+        return {"max_plastic_strain": {"overall": float(p.eps_p.max(initial=0.0))} | max_strain,
+                "measures": measures}
+
+
+class StepStatistics(Observer):
+    """Number of steps, the range of the time step and the wall time per particle-step."""
+
+    def __init__(self):
+        self.dt_min, self.dt_max = np.inf, 0.0
+
+    def start(self, run):
+        self.started = time.perf_counter()
+
+    def after_step(self, run):
+        self.dt_min, self.dt_max = min(self.dt_min, run.record.dt), max(self.dt_max, run.record.dt)
+
+    def finish(self, run):
+        self.wall_time = time.perf_counter() - self.started
+
+    def summary(self, run):
+        return {
+            "n_particles": run.particles.n,
+            "n_steps": run.step,
+            "dt_min": self.dt_min if run.step else None,
+            "dt_max": self.dt_max if run.step else None,
+            "wall_time_s": self.wall_time,
+            "us_per_particle_step": self.wall_time / max(run.step, 1) / run.particles.n * 1e6,
+        }
+
+
+class ProgressBar(Observer):
+    """A progress bar over simulated time on the terminal."""
+
+    def __init__(self, end_time, enabled):
+        self.bar = tqdm(total=round(end_time * 1e3, 6), unit="ms", disable=not enabled, mininterval=1.0,
+                        bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} ms simulated [{elapsed}<{remaining}]")
+
+    def after_step(self, run):
+        self.bar.update(run.record.dt * 1e3)
+
+    def finish(self, run):
+        self.bar.close()

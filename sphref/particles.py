@@ -3,6 +3,13 @@
 Each body is a rectangle (2-D) or box (3-D) filled with particles at the cell centres of a square
 (cubic) lattice of spacing dx, rotated by the body's angle about z and moved to its centre. The mass of
 a particle is rho_0 dx^d (per unit depth in plane strain).
+
+A body's ends can be held in two ways. The paper's (Sec. 3) fixes its outermost particle rows
+(``fixed_rows``). A clamp region (``clamped_sides``) instead continues the lattice beyond the named
+faces by the clamp depth (at least the kernel support 2h) and holds those particles at zero
+velocity, so the body's free span is its size at every resolution and the free particles beside the
+clamp see a full kernel support. Clamp particles evolve density and stress by the same equations as
+the rest (so the stress is continuous into the grip) but never yield: they are the rigid grip.
 """
 
 from dataclasses import dataclass
@@ -10,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from sphref.kernel import SUPPORT_RADIUS_IN_H
 from sphref.scene import SceneError
 
 
@@ -61,25 +69,48 @@ def _rotation(angle_degrees, d):
     return R
 
 
-def _lattice(size, dx):
+_SIDE_AXIS = {"left": (0, -1), "right": (0, 1), "bottom": (1, -1), "top": (1, 1)}
+"""Each side of a body: the lattice axis it closes and whether it is the low (-1) or high (+1) end."""
+
+
+def _lattice(size, dx, clamp_rows=None):
     """Cell-centre lattice of a box of edge lengths ``size`` centred at the origin, and its integer indices.
 
     An edge that is not a whole number of dx gets round(edge / dx) particles (at least one), so the
     body's size is represented to within dx/2 (a 250 mm edge at dx = 20 mm has 12 particles, 240 mm).
+    ``clamp_rows`` maps a side to a number of extra rows of particles beyond that face; their indices
+    lie outside [0, count) along the side's axis.
     """
     counts = [max(1, int(round(edge / dx))) for edge in size]
-    index = np.stack(np.meshgrid(*[np.arange(c) for c in counts], indexing="ij"), axis=-1).reshape(-1, len(size))
+    ranges = [np.arange(c) for c in counts]
+    for side, rows in (clamp_rows or {}).items():
+        axis, end = _SIDE_AXIS[side]
+        extra = np.arange(-rows, 0) if end < 0 else np.arange(counts[axis], counts[axis] + rows)
+        ranges[axis] = np.union1d(ranges[axis], extra)
+    index = np.stack(np.meshgrid(*ranges, indexing="ij"), axis=-1).reshape(-1, len(size))
     local = (index + 0.5 - 0.5 * np.asarray(counts)) * dx
     return local, index, counts
 
 
 def _fixed_rows_mask(index, counts, sides):
+    """The outermost rows of the body on ``sides`` (the paper's clamp, Sec. 3)."""
     mask = np.zeros(len(index), dtype=bool)
     for side in sides:
-        axis, row = {"left": (0, 0), "right": (0, counts[0] - 1),
-                     "bottom": (1, 0), "top": (1, counts[1] - 1)}[side]
-        mask |= index[:, axis] == row
+        axis, end = _SIDE_AXIS[side]
+        mask |= index[:, axis] == (0 if end < 0 else counts[axis] - 1)
     return mask
+
+
+def _clamp_mask(index, counts):
+    """Particles of the clamp regions: those outside the body's own lattice."""
+    return ((index < 0) | (index >= np.asarray(counts))).any(axis=1)
+
+
+def clamp_rows(body, dx, h):
+    """Rows of particles in each clamp region of ``body``: its depth (default 2h) in whole rows, rounded up."""
+    depth = body.clamp_depth if body.clamp_depth is not None else SUPPORT_RADIUS_IN_H * h
+    rows = int(np.ceil(depth / dx - 1e-9))
+    return {side: rows for side in body.clamped_sides}
 
 
 def _check_overlap(positions, dx):
@@ -102,23 +133,26 @@ def build_particles(scene):
     """Fill every body of a :class:`sphref.scene.Scene` with particles at rest stress and density."""
     sim = scene.simulation
     d, dx = sim.dimension, sim.resolution
-    positions, columns = {}, {key: [] for key in ("x", "v", "body", "fixed", "material")}
+    positions, columns = {}, {key: [] for key in ("x", "v", "body", "fixed", "clamp", "material")}
     material_names = list(scene.materials)
+    h = sim.h_over_dx * dx
     for number, (name, body) in enumerate(scene.bodies.items()):
-        local, index, counts = _lattice(body.size, dx)
+        local, index, counts = _lattice(body.size, dx, clamp_rows(body, dx, h))
         R = _rotation(body.angle, d)
         x = local @ R.T + np.asarray(body.centre)
         v = np.tile(np.asarray(body.velocity, dtype=float), (len(x), 1))
         arm = x - np.asarray(body.centre)
         v[:, 0] -= body.spin * arm[:, 1]
         v[:, 1] += body.spin * arm[:, 0]
-        fixed = _fixed_rows_mask(index, counts, body.fixed_rows)
+        clamp = _clamp_mask(index, counts)
+        fixed = clamp | _fixed_rows_mask(index, counts, body.fixed_rows)
         v[fixed] = 0.0
         positions[name] = x
         columns["x"].append(x)
         columns["v"].append(v)
         columns["body"].append(np.full(len(x), number))
         columns["fixed"].append(fixed)
+        columns["clamp"].append(clamp)
         columns["material"].append(np.full(len(x), material_names.index(body.material)))
     _check_overlap(positions, dx)
     material = np.concatenate(columns["material"])
@@ -127,7 +161,10 @@ def build_particles(scene):
         return np.array([getattr(scene.materials[m], attribute) for m in material_names], dtype=float)[material]
 
     rho0 = per_particle("density")
-    yield_stress = np.array([scene.materials[m].yield_stress or np.inf for m in material_names])[material]
+    clamp = np.concatenate(columns["clamp"])
+    # A clamp region is the rigid grip, not the body's material: it holds the body's end and never yields.
+    plastic = np.array([scene.materials[m].is_plastic for m in material_names])[material] & ~clamp
+    yield_stress = np.where(plastic, np.array([scene.materials[m].yield_stress or np.inf for m in material_names])[material], np.inf)
     n = len(material)
     return Particles(
         x=np.concatenate(columns["x"]),
@@ -144,8 +181,8 @@ def build_particles(scene):
         c_L=per_particle("longitudinal_wave_speed"),
         G=per_particle("shear_modulus"),
         H=per_particle("hardening_modulus"),
-        plastic=np.array([scene.materials[m].is_plastic for m in material_names])[material],
-        h=sim.h_over_dx * dx,
+        plastic=plastic,
+        h=h,
         dx=dx,
         body_names=tuple(scene.bodies),
     )

@@ -25,7 +25,9 @@ The format, with every key optional except where marked::
     angle = 0.0                # degrees, anticlockwise about z
     velocity = [0.0, 0.0]      # m/s
     spin = 0.0                 # rad/s about z through the centre
-    fixed_rows = ["bottom", "top"]
+    clamped_sides = ["bottom", "top"]  # clamp regions added beyond these faces
+    clamp_depth = 0.025        # their depth (m); omit for one kernel support, 2h
+    fixed_rows = []            # the paper's clamp: these outermost rows of the body held fixed
 
 Unknown keys and impossible values raise :class:`SceneError` with a message naming the key.
 """
@@ -51,9 +53,12 @@ class SceneError(ValueError):
 
 FIXED_ROW_SIDES = ("bottom", "top", "left", "right")
 
-DEFAULT_H_OVER_DX = {2: 1.25, 3: 1.3}
-"""h/dx where the SPH gradient of a linear field on a lattice is most nearly exact, among the usual
-1.2-1.3: error 0.1 % in 2-D at 1.25 and 0.65 % in 3-D at 1.3 (verification/report, check 1)."""
+DEFAULT_H_OVER_DX = {2: 1.5, 3: 1.3}
+"""In 2-D, h = 1.5 dx puts the nearest lattice neighbours (q = dx/h = 2/3) at the cubic spline's
+inflection point, out of the range W'' > 0 in which tension is unstable (Swegle et al. 1995); at
+1.25 dx (q = 0.8) the elastic wall tears at 5 mm (README, modelling decision 11). In 3-D, 1.3 dx
+makes the SPH gradient of a linear field on a lattice most nearly exact (0.65 %, verification/report,
+check 1); the 3-D tensile case has not been measured."""
 
 
 @dataclass
@@ -62,7 +67,7 @@ class SimulationSettings:
 
     dimension: int = 2  # 2: plane strain (x, y with S_zz kept), 3: full 3-D
     resolution: float = 0.01  # particle spacing dx (m); mass m = rho0 dx^d
-    h_over_dx: float | None = None  # h = h_over_dx * dx; default 1.25 in 2-D, 1.3 in 3-D (see README)
+    h_over_dx: float | None = None  # h = h_over_dx * dx; default 1.5 in 2-D, 1.3 in 3-D (see README)
     end_time: float = 0.015  # simulated time (s)
     cfl: float = 0.3  # C in dt = C min(h / max(c_L + |v|), sqrt(h / max|a|))
     output_interval: float = 1e-4  # spacing of history.csv rows (s)
@@ -89,7 +94,9 @@ class Body:
     angle: float = 0.0  # rotation about z (degrees, anticlockwise)
     velocity: list[float] = field(default_factory=list)  # initial translational velocity (m/s), (d,)
     spin: float = 0.0  # initial angular velocity about z through the centre (rad/s)
-    fixed_rows: list[str] = field(default_factory=list)  # outermost lattice rows held at zero velocity
+    fixed_rows: list[str] = field(default_factory=list)  # outermost lattice rows held at zero velocity (paper, Sec. 3)
+    clamped_sides: list[str] = field(default_factory=list)  # faces beyond which a clamp region is added
+    clamp_depth: float | None = None  # depth of each clamp region (m); None: one kernel support, 2h
 
 
 @dataclass
@@ -217,9 +224,17 @@ def _validate_body(name, body, sim, materials):
         _positive(edge, f"{prefix}.size[{n}]")
         if edge < sim.resolution * (1 - 1e-9):
             raise SceneError(f"{prefix}.size[{n}] = {edge} is smaller than the resolution {sim.resolution}")
-    for side in body.fixed_rows:
-        if side not in FIXED_ROW_SIDES:
-            raise SceneError(f"{prefix}.fixed_rows entry '{side}' is not one of {', '.join(FIXED_ROW_SIDES)}")
+    for key in ("fixed_rows", "clamped_sides"):
+        for side in getattr(body, key):
+            if side not in FIXED_ROW_SIDES:
+                raise SceneError(f"{prefix}.{key} entry '{side}' is not one of {', '.join(FIXED_ROW_SIDES)}")
+        if len(set(getattr(body, key))) != len(getattr(body, key)):
+            raise SceneError(f"{prefix}.{key} names a side twice: {getattr(body, key)}")
+    if body.clamp_depth is not None:
+        support = 2.0 * sim.h_over_dx * sim.resolution
+        if not math.isfinite(body.clamp_depth) or body.clamp_depth < support * (1 - 1e-9):
+            raise SceneError(f"{prefix}.clamp_depth = {body.clamp_depth} m is less than the kernel support "
+                             f"2h = {support:g} m: the free particles beside the clamp would not see a full support")
 
 
 def scene_from_dict(raw):

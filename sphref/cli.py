@@ -36,6 +36,16 @@ def _print_summary(summary, out_dir):
           f"(viscous work {100 * energy['viscous_work'] / energy['initial']:.1f} %, "
           f"plastic work {100 * energy['plastic_work'] / energy['initial']:.1f} %)")
     print(f"  wrote {out_dir}/: scene.toml history.csv summary.json snapshots/ frames.png plastic_strain.png")
+    _warn_if_broken(summary)
+
+
+def _warn_if_broken(summary):
+    """One warning line per body that came apart: sphref has no fracture model, so that is numerical."""
+    for body, intact in summary.get("intact", {}).items():
+        if not intact:
+            print(f"sphref: warning: body '{body}' came apart into {summary['pieces'][body]} pieces "
+                  f"(first seen at t = {summary['broken_at'][body] * 1e3:.2f} ms); sphref has no fracture "
+                  "model, so this is numerical fracture and the results above are not to be trusted", file=sys.stderr)
 
 
 def command_run(args):

@@ -18,7 +18,7 @@ DX = 0.01
 H_OVER_DX = 1.3
 C0 = float(np.sqrt(K / RHO0))  # bulk sound speed of Eq. (10), both bodies
 
-# Coarse-run overrides: the 20 mm lattice of the paper scene, 172 particles.
+# Coarse-run overrides: the 20 mm lattice of the paper scene, 184 particles.
 COARSE = ["simulation.resolution=0.02"]
 
 

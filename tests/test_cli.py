@@ -2,7 +2,7 @@
 
 A few tests go through a real subprocess (``python -m sphref.cli``); the rest call
 :func:`sphref.cli.main` in-process and capture its output, which is faster and lets the NaN test
-inject a failure deterministically. Every run is the 20 mm lattice (172 particles) for <= 0.5 ms.
+inject a failure deterministically. Every run is the 20 mm lattice (184 particles) for <= 0.5 ms.
 """
 
 import json
@@ -141,7 +141,7 @@ def test_tiny_run_writes_every_file(in_tmp):
                           "--out", str(out), "--quiet", cwd=in_tmp)
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""
-    assert "172 particles" in done.stdout and "has not separated" in done.stdout
+    assert "184 particles" in done.stdout and "has not separated" in done.stdout
 
     # scene.toml is the resolved scene, overrides included
     resolved = scene_from_dict(tomllib.loads((out / "scene.toml").read_text()))
@@ -151,7 +151,7 @@ def test_tiny_run_writes_every_file(in_tmp):
     summary = load_json_strict(out / "summary.json")
     assert SUMMARY_KEYS <= set(summary)
     assert summary["status"] == "completed" and summary["error"] is None
-    assert summary["n_particles"] == 172 and summary["n_steps"] > 0
+    assert summary["n_particles"] == 184 and summary["n_steps"] > 0
     assert summary["time"] == pytest.approx(5e-4, rel=1e-9)
     assert summary["separated"] is False and summary["coefficient_of_restitution"] is None
     assert {"overall", "wall", "projectile"} <= set(summary["max_plastic_strain"])
@@ -177,7 +177,7 @@ def test_tiny_run_writes_every_file(in_tmp):
     for path in snapshots:
         with np.load(path, allow_pickle=False) as data:
             assert {"x", "v", "rho", "S", "eps_p", "sigma_y", "body", "fixed", "time", "step", "body_names"} <= set(data)
-            assert data["x"].shape == (172, 2) and data["S"].shape == (172, 3, 3)
+            assert data["x"].shape == (184, 2) and data["S"].shape == (184, 3, 3)
             assert [str(n) for n in data["body_names"]] == ["wall", "projectile"]
             times.append(float(data["time"]))
     # a snapshot is taken at the first step end at or after each multiple of the interval, and at the end
@@ -209,12 +209,13 @@ def test_a_rerun_replaces_old_snapshots(in_tmp, capsys):
 
 
 def test_nan_run_exits_3_and_keeps_its_files(in_tmp, capsys, monkeypatch):
-    # Eq. (10) returns NaN for particle 100 (the first projectile particle at 20 mm) from the first force
-    # evaluation of step 30 on (two evaluations per Improved Euler step). The projectile is 73 mm from
-    # contact then, so the NaN stays in the projectile and particle 100 is the lowest-numbered bad one.
+    # Eq. (10) returns NaN for the first projectile particle (after the wall's 100 particles and its
+    # 12 clamp particles at 20 mm) from the first force evaluation of step 30 on (two evaluations per
+    # Improved Euler step). The projectile is far from contact then, so the NaN stays in the projectile
+    # and that particle is the lowest-numbered bad one.
     original = sphref.equations.pressure
     calls = {"n": 0}
-    bad_step, bad_particle = 30, 100
+    bad_step, bad_particle = 30, 112
 
     def pressure_that_breaks(rho, rho0, c0):
         calls["n"] += 1
@@ -249,3 +250,22 @@ def test_nan_run_exits_3_and_keeps_its_files(in_tmp, capsys, monkeypatch):
     assert len(history["time"]) >= 2 and all(np.isfinite(column).all() for column in history.values())
     assert history["step"].max() < bad_step
     assert (out / "frames.png").read_bytes()[:8] == PNG_MAGIC
+
+
+def test_a_broken_body_gets_a_one_line_warning(in_tmp, capsys, monkeypatch):
+    real_run = cli.run
+
+    def run_that_breaks_the_wall(scene, **kwargs):
+        result = real_run(scene, **kwargs)
+        result.summary |= {"intact": {"wall": False, "projectile": True}, "pieces": {"wall": 3, "projectile": 1},
+                           "broken_at": {"wall": 4.8e-4, "projectile": None}}
+        return result
+
+    monkeypatch.setattr(cli, "run", run_that_breaks_the_wall)
+    assert cli.main(["run", "plastic-projectile", *TINY, "--out", str(in_tmp / "broken"), "--quiet"]) == 0
+    warnings = capsys.readouterr().err.strip().splitlines()
+    assert len(warnings) == 1
+    assert "body 'wall' came apart into 3 pieces" in warnings[0] and "t = 0.48 ms" in warnings[0]
+    monkeypatch.setattr(cli, "run", real_run)
+    assert cli.main(["run", "plastic-projectile", *TINY, "--out", str(in_tmp / "whole"), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""

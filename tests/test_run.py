@@ -1,4 +1,4 @@
-"""Short runs of the paper scene on the 20 mm lattice (172 particles): contact, separation, energy.
+"""Short runs of the paper scene on the 20 mm lattice (184 particles): contact, separation, energy.
 
 Never the 10 mm scene to its end time. The longest run here (through contact and separation, about
 2700 steps) takes a few seconds.
@@ -21,7 +21,7 @@ from helpers import COARSE, build_cloud, rate_settings, rates_of
 
 DX = 0.02
 H = 1.3 * DX  # smoothing length of the hand-built clouds (tests/helpers.py)
-SCENE_H = 1.25 * DX  # smoothing length of the built-in 2-D scenes (sphref.scene.DEFAULT_H_OVER_DX)
+SCENE_H = 1.5 * DX  # smoothing length of the built-in 2-D scenes (sphref.scene.DEFAULT_H_OVER_DX)
 
 
 def elastic_projectile_scene(overrides):
@@ -137,7 +137,7 @@ def test_coarse_run_stops_once_separated_for_good(bounce):
 
 def test_coarse_run_first_contact_time(bounce):
     # Particle centres: the wall's right column at x = 0.01, the projectile's left column at
-    # 0.245 - 0.12 + 0.01 = 0.135. They interact from 2h = 0.05 m apart, after (0.125 - 0.05)/100 s.
+    # 0.245 - 0.12 + 0.01 = 0.135. They interact from 2h = 0.06 m apart, after (0.125 - 0.06)/100 s.
     scene, initial, result = bounce
     t_contact = (0.125 - 2 * SCENE_H) / 100.0
     assert t_contact <= result.summary["first_contact_time"] <= t_contact + result.summary["dt_max"]

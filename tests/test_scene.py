@@ -26,7 +26,7 @@ def test_builtin_scenes_load(name):
     assert scene.name == name
     assert set(scene.bodies) == {"wall", "projectile"}
     sim = scene.simulation
-    assert (sim.dimension, sim.resolution, sim.h_over_dx, sim.end_time) == (2, 0.01, 1.25, 0.015)
+    assert (sim.dimension, sim.resolution, sim.h_over_dx, sim.end_time) == (2, 0.01, 1.5, 0.015)
     assert (sim.alpha, sim.beta) == (1.0, 2.0)  # the paper's values
     assert sim.gravity == [0.0, 0.0]  # filled in by validation
     for material in scene.materials.values():  # Table 1 and DESIGN.md items 1-2
@@ -36,7 +36,7 @@ def test_builtin_scenes_load(name):
     wall, projectile = scene.bodies["wall"], scene.bodies["projectile"]
     assert wall.size == [0.04, 1.0] and projectile.size == [0.25, 0.11]
     assert projectile.velocity == [-100.0, 0.0] and wall.velocity == [0.0, 0.0]
-    assert wall.fixed_rows == ["bottom", "top"]
+    assert wall.clamped_sides == ["bottom", "top"] and wall.fixed_rows == [] and wall.clamp_depth is None
 
 
 def test_plastic_projectile_and_plastic_wall_differ_in_who_yields():
@@ -48,18 +48,18 @@ def test_plastic_projectile_and_plastic_wall_differ_in_who_yields():
 def test_particle_counts_of_the_paper_scene_at_10_mm():
     p = build_particles(load_scene("plastic-projectile"))
     wall, projectile = p.body_mask("wall"), p.body_mask("projectile")
-    assert p.n == 675
-    assert wall.sum() == 4 * 100 and projectile.sum() == 25 * 11
-    assert p.dim == 2 and p.dx == 0.01 and p.h == pytest.approx(0.0125)
-    # fixed: the top and bottom rows of the wall, 2 rows x 4 particles
-    assert p.fixed.sum() == 8 and np.all(wall[p.fixed])
-    assert np.allclose(np.abs(p.x[p.fixed, 1]), 0.495)
+    assert p.n == 699
+    assert wall.sum() == 4 * 100 + 24 and projectile.sum() == 25 * 11
+    assert p.dim == 2 and p.dx == 0.01 and p.h == pytest.approx(0.015)
+    # fixed: the clamp regions, 2h = 30 mm = 3 rows x 4 particles beyond each end of the 1.0 m span
+    assert p.fixed.sum() == 24 and np.all(wall[p.fixed])
+    assert np.allclose(np.sort(np.unique(np.abs(p.x[p.fixed, 1]))), [0.505, 0.515, 0.525])
     assert np.all(p.v[p.fixed] == 0.0)
     # mass rho0 dx^2 per unit depth; rest state
     np.testing.assert_allclose(p.m, 7850.0 * 0.01**2)
     assert np.all(p.rho == 7850.0) and np.all(p.S == 0.0) and np.all(p.eps_p == 0.0)
     # the lattice fills each body's rectangle: cell centres dx/2 inside the edges
-    xw = p.x[wall]
+    xw = p.x[wall & ~p.fixed]
     assert xw[:, 0].min() == pytest.approx(-0.015) and xw[:, 0].max() == pytest.approx(0.015)
     assert xw[:, 1].min() == pytest.approx(-0.495) and xw[:, 1].max() == pytest.approx(0.495)
     xp = p.x[projectile]
@@ -74,9 +74,9 @@ def test_particle_counts_of_the_paper_scene_at_10_mm():
 def test_particle_counts_at_20_mm():
     p = build_particles(load_scene("plastic-projectile", ["simulation.resolution=0.02"]))
     # wall 2 x 50; projectile: 250/20 = 12.5 -> 12 columns, 110/20 = 5.5 -> 6 rows (round(), to within dx/2)
-    assert p.body_mask("wall").sum() == 100 and p.body_mask("projectile").sum() == 72
-    assert p.fixed.sum() == 4
-    assert p.h == pytest.approx(0.025)
+    assert p.body_mask("wall").sum() == 100 + 12 and p.body_mask("projectile").sum() == 72
+    assert p.fixed.sum() == 12  # 2h = 60 mm = 3 rows x 2 particles at each end
+    assert p.h == pytest.approx(0.03)
 
 
 def test_overrides_apply():
@@ -200,12 +200,12 @@ def test_overlapping_bodies_are_an_error_at_build_time():
     turned = ["bodies.projectile.angle=90.0"]
     with pytest.raises(SceneError, match="overlap"):
         build_particles(load_scene("plastic-projectile", turned + ["bodies.projectile.centre=[0.06, 0.0]"]))
-    assert build_particles(load_scene("plastic-projectile", turned + ["bodies.projectile.centre=[0.1, 0.0]"])).n == 675
+    assert build_particles(load_scene("plastic-projectile", turned + ["bodies.projectile.centre=[0.1, 0.0]"])).n == 699
     with pytest.raises(SceneError, match="overlap"):
         build_particles(load_scene("plastic-projectile", ["bodies.projectile.centre=[0.1, 0.0]"]))
     # touching is not overlapping
     touching = load_scene("plastic-projectile", ["bodies.projectile.centre=[0.145, 0.0]"])
-    assert build_particles(touching).n == 675
+    assert build_particles(touching).n == 699
 
 
 def test_overlap_smaller_than_half_a_cell_is_an_error():

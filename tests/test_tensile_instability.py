@@ -3,43 +3,32 @@
 In the plastic-projectile scene the elastic wall is stretched into a membrane. Without the Gray et
 al. (2001) artificial stress it breaks where the projectile strikes it (SPH's tensile instability) and
 the projectile goes on through; with it, the wall stays in one piece and throws the projectile back.
-Checked at 20 mm resolution, to 9 ms (the wall breaks between 4 and 5 ms at 10 mm).
+Checked at 10 mm resolution, to 9 ms: without it the wall breaks at 5.1 ms (at 20 mm, with h = 1.5 dx,
+it does not break at all, so the coarse lattice cannot show the difference).
 """
 
-import numpy as np
 import pytest
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
-from sphref.kernel import SUPPORT_RADIUS_IN_H
-from sphref.neighbours import find_pairs
 from sphref.scene import load_scene
 from sphref.simulation import run
 
 
-def pieces_of_wall(particles):
-    """Number of pieces the wall is in: connected components of the graph of interacting pairs."""
-    wall = particles.body_mask("wall")
-    x = particles.x[wall]
-    pairs = find_pairs(x, particles.h, np.zeros(len(x), dtype=int))
-    close = pairs.r_ab < SUPPORT_RADIUS_IN_H * particles.h
-    graph = coo_matrix((np.ones(close.sum()), (pairs.i[close], pairs.j[close])), shape=(len(x), len(x)))
-    return connected_components(graph, directed=False)[0]
-
-
 @pytest.fixture(scope="module", params=[False, True], ids=["without", "with"])
 def impact(request):
-    scene = load_scene("plastic-projectile", ["simulation.resolution=0.02", "simulation.end_time=0.009",
+    scene = load_scene("plastic-projectile", ["simulation.end_time=0.009",
                                               f"simulation.artificial_stress={str(request.param).lower()}"])
     return request.param, run(scene)
 
 
 def test_artificial_stress_keeps_the_wall_whole_and_the_projectile_rebounds(impact):
     artificial_stress, result = impact
-    vx_projectile = result.summary["projectile_velocity_final"][0]
+    summary = result.summary
+    vx_projectile = summary["projectile_velocity_final"][0]
+    assert summary["intact"]["projectile"]
     if artificial_stress:
-        assert pieces_of_wall(result.particles) == 1
+        assert summary["intact"]["wall"] and summary["pieces"]["wall"] == 1
         assert vx_projectile > 0  # moving back away from the wall
     else:
-        assert pieces_of_wall(result.particles) > 1
+        # seen at the first snapshot (every 1 ms) after the break at 5.1 ms
+        assert not summary["intact"]["wall"] and summary["broken_at"]["wall"] == pytest.approx(0.006, abs=1e-4)
         assert vx_projectile < 0  # still moving into (through) the wall

@@ -31,7 +31,9 @@ MATERIAL = Material(density=7850.0, bulk_modulus=1.22e10, shear_modulus=2.67e9) 
 BAR_LENGTH = 0.2  # L (m)
 BAR_HEIGHT = 0.02  # m: L / height = 10, a slender bar, so 1-D theory applies (lateral inertia ~ (h/L)^2)
 IMPACT_SPEED = 10.0  # v0 (m/s): peak strain v0 / (2c) ~ 0.5 %, linear
-BAR_RESOLUTIONS = {"quick": (0.01, 0.005, 0.0025), "full": (0.01, 0.005, 0.0025, 0.00125)}
+# The contact acts from a centre distance of 2h, so the duration error is first order in h: with the
+# 2-D default h = 1.5 dx it is 5.1 % at 2.5 mm (3.4 % at 1.25 dx), and quick mode goes to 1.25 mm.
+BAR_RESOLUTIONS = {"quick": (0.005, 0.0025, 0.00125), "full": (0.01, 0.005, 0.0025, 0.00125, 0.000625)}
 BAR_END = 2.0  # run to BAR_END * 2L/c: the bars have parted by 2L/c in theory
 SCENE_SETTINGS = {"quick": {"resolution": 0.02}, "full": {"resolution": 0.01}}
 HUGE_YIELD = 1e30  # Pa

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sphref import equations
+from sphref import equations, total_lagrangian
 from sphref.kernel import kernel
 from sphref.neighbours import Pairs
 from sphref.plasticity import radial_return
@@ -31,9 +31,17 @@ class RateSettings:
     artificial_stress_epsilon: float | None  # Gray et al. (2001) epsilon; None: no artificial stress
     artificial_stress_exponent: float  # n in f_ab^n
     W_dx: float  # W(dx, h), the denominator of f_ab
+    reference: total_lagrangian.ReferenceConfiguration | None = None  # of the total-Lagrangian bodies, if any
 
     @classmethod
     def from_scene(cls, simulation, particles):
+        p = particles
+        reference = None
+        if p.total_lagrangian is not None and p.total_lagrangian.any():
+            K = p.rho0 * p.c0**2
+            reference = total_lagrangian.ReferenceConfiguration.build(
+                p, p.total_lagrangian, youngs_modulus=9 * K * p.G / (3 * K + p.G),
+                hourglass_coefficient=simulation.hourglass_coefficient)
         return cls(
             alpha=simulation.alpha,
             beta=simulation.beta,
@@ -41,6 +49,7 @@ class RateSettings:
             artificial_stress_epsilon=simulation.artificial_stress_epsilon if simulation.artificial_stress else None,
             artificial_stress_exponent=simulation.artificial_stress_exponent,
             W_dx=float(kernel(particles.dx, particles.h, particles.dim)),
+            reference=reference,
         )
 
 
@@ -54,6 +63,7 @@ class Rates:
     viscous_power: float  # rate of kinetic energy removed by Pi_ab (>= 0)
     artificial_stress_power: float  # rate of work done on the particles by the artificial stress
     pairs: Pairs  # the pair list of this evaluation
+    hourglass_power: float = 0.0  # rate of work done by the hourglass control of total-Lagrangian bodies
 
 
 def evaluate_rates(particles, x, v, rho, S, settings, neighbours):
@@ -74,18 +84,55 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours):
             pairs, R, settings.W_dx, settings.artificial_stress_exponent
         )
     dvdt = equations.acceleration(pairs, p.m, rho, sigma, P, Pi, settings.gravity, artificial_stress_term)  # Eq. (6)
-    dvdt[p.fixed] = 0.0  # Sec. 3: the wall's end rows keep zero velocity
     drhodt = equations.density_rate(pairs, p.m, v_ab, P)  # Eq. (3)
     L = equations.velocity_gradient(pairs, p.m, v_ab, rho)
+    viscous_power = equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi)
+    hourglass_power = 0.0
+    if settings.reference is not None:  # inside total-Lagrangian bodies, from the reference configuration
+        inside = _total_lagrangian_rates(p, x, v, rho, sigma, settings)
+        dvdt += inside.dvdt
+        L[:, :p.dim, :p.dim] = np.where(settings.reference.members[:, None, None], inside.L, L[:, :p.dim, :p.dim])
+        drhodt += inside.drhodt
+        viscous_power += inside.viscous_power
+        hourglass_power = inside.hourglass_power
+    dvdt[p.fixed] = 0.0  # Sec. 3: the wall's end rows keep zero velocity
     dSdt = equations.deviatoric_stress_rate(  # Eq. (7)
         S, equations.strain_rate(L), equations.rotation_rate(L), p.G  # Eqs. (8), (9)
     )
-    viscous_power = equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi)
     artificial_stress_power = 0.0
     if artificial_stress_term is not None:
         artificial_stress_power = equations.artificial_stress_power(pairs, p.m, v_ab, artificial_stress_term)
     return Rates(dvdt=dvdt, drhodt=drhodt, dSdt=dSdt, viscous_power=viscous_power,
-                 artificial_stress_power=artificial_stress_power, pairs=pairs)
+                 artificial_stress_power=artificial_stress_power, pairs=pairs, hourglass_power=hourglass_power)
+
+
+@dataclass
+class _InsideRates:
+    dvdt: np.ndarray  # (N, d), zero outside the total-Lagrangian bodies
+    L: np.ndarray  # (N, d, d) velocity gradient dF/dt F^-1 (identity-based, meaningful on members only)
+    drhodt: np.ndarray  # (N,) -rho tr L on members, zero elsewhere
+    viscous_power: float
+    hourglass_power: float
+
+
+def _total_lagrangian_rates(p, x, v, rho, sigma, settings):
+    """The rates that pairs inside total-Lagrangian bodies contribute (:mod:`sphref.total_lagrangian`)."""
+    reference = settings.reference
+    members = reference.members
+    F = reference.gradient(x)
+    L = reference.gradient(v) @ np.linalg.inv(F)
+    pairs = reference.current_pairs(x)
+    v_ab = equations.pair_velocity(pairs, v)
+    Pi = equations.artificial_viscosity(pairs, v_ab, rho, p.c0, p.h, settings.alpha, settings.beta)
+    viscous_term = Pi * pairs.gradW_ab
+    force = total_lagrangian.stress_force(reference, total_lagrangian.first_piola_kirchhoff(sigma, F))
+    hourglass, hourglass_pair_force = total_lagrangian.hourglass_force(reference, F, pairs)
+    dvdt = (force + hourglass) / p.m[:, None] + pairs.sum_over_pairs(-p.m[pairs.j] * viscous_term,
+                                                                      p.m[pairs.i] * viscous_term)
+    drhodt = np.where(members, -rho * np.einsum("nkk->n", L), 0.0)
+    return _InsideRates(dvdt=dvdt, L=L, drhodt=drhodt,
+                        viscous_power=equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi),
+                        hourglass_power=float(np.sum(np.einsum("kp,kp->p", hourglass_pair_force, v_ab))))
 
 
 def time_step(particles, rates, cfl):
@@ -112,6 +159,7 @@ class StepRecord:
     viscous_work: float  # energy removed by the artificial viscosity, trapezoidal in time
     artificial_stress_work: float  # work done by the artificial stress, trapezoidal in time
     rates: Rates  # rates at the start of the step
+    hourglass_work: float = 0.0  # work done by the hourglass control, trapezoidal in time
 
     @property
     def plastic_work(self):
@@ -160,5 +208,6 @@ def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf):
     p.S = S_trial
     viscous_work = 0.5 * dt * (k0.viscous_power + k1.viscous_power)
     artificial_stress_work = 0.5 * dt * (k0.artificial_stress_power + k1.artificial_stress_power)
+    hourglass_work = 0.5 * dt * (k0.hourglass_power + k1.hourglass_power)
     return StepRecord(dt=dt, plastic_dissipation=plastic_dissipation, viscous_work=viscous_work,
-                      artificial_stress_work=artificial_stress_work, rates=k0)
+                      artificial_stress_work=artificial_stress_work, rates=k0, hourglass_work=hourglass_work)

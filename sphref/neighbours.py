@@ -106,11 +106,15 @@ class NeighbourList:
     Parameters
     ----------
     h : smoothing length; body : (N,) int body id of each particle;
-    skin : extra search radius (m); 0 queries the tree at every call.
+    skin : extra search radius (m); 0 queries the tree at every call;
+    total_lagrangian : (N,) bool or None, particles of total-Lagrangian bodies: pairs inside such a
+        body are left out, since they come from the reference configuration
+        (:mod:`sphref.total_lagrangian`).
     """
 
-    def __init__(self, h, body, skin):
+    def __init__(self, h, body, skin, total_lagrangian=None):
         self.h, self.body, self.skin = h, body, skin
+        self.total_lagrangian = total_lagrangian
         self._reference = None
         self.builds = 0
 
@@ -131,6 +135,8 @@ class NeighbourList:
 
     def _rebuild(self, x):
         ij = self._query(x, SUPPORT_RADIUS_IN_H * self.h + self.skin)
+        if self.total_lagrangian is not None:
+            ij = ij[~((self.body[ij[:, 0]] == self.body[ij[:, 1]]) & self.total_lagrangian[ij[:, 0]])]
         order = np.lexsort((ij[:, 1], ij[:, 0]))  # sorted pairs gather and scatter with better locality
         self._i, self._j = np.ascontiguousarray(ij[order, 0]), np.ascontiguousarray(ij[order, 1])
         self._same_body = self.body[self._i] == self.body[self._j]

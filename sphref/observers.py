@@ -21,7 +21,7 @@ from tqdm import tqdm
 from sphref import diagnostics, io
 from sphref.kernel import SUPPORT_RADIUS_IN_H
 
-WORK_TERMS = ("plastic_work", "viscous_work", "artificial_stress_work")
+WORK_TERMS = ("plastic_work", "viscous_work", "artificial_stress_work", "hourglass_work")
 
 
 class RunFailed(RuntimeError):
@@ -114,7 +114,7 @@ class History(Observer):
     def _row(self, run):
         p, work = run.particles, run.work
         kinetic, elastic = diagnostics.kinetic_energy(p), diagnostics.elastic_energy(p)
-        residual = (self.initial_energy + work["artificial_stress_work"] - kinetic - elastic
+        residual = (self.initial_energy + work["artificial_stress_work"] + work["hourglass_work"] - kinetic - elastic
                     - work["plastic_work"] - work["viscous_work"])
         row = dict(time=run.t, step=run.step, dt=run.record.dt if run.record else 0.0, kinetic=kinetic,
                    elastic=elastic, **work, residual=residual,

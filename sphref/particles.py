@@ -49,6 +49,7 @@ class Particles:
     h: float
     dx: float
     body_names: tuple
+    total_lagrangian: np.ndarray | None = None  # (N,) bool: in a total-Lagrangian body; None: none are
 
     @property
     def n(self):
@@ -133,7 +134,7 @@ def build_particles(scene):
     """Fill every body of a :class:`sphref.scene.Scene` with particles at rest stress and density."""
     sim = scene.simulation
     d, dx = sim.dimension, sim.resolution
-    positions, columns = {}, {key: [] for key in ("x", "v", "body", "fixed", "clamp", "material")}
+    positions, columns = {}, {key: [] for key in ("x", "v", "body", "fixed", "clamp", "material", "total_lagrangian")}
     material_names = list(scene.materials)
     h = sim.h_over_dx * dx
     for number, (name, body) in enumerate(scene.bodies.items()):
@@ -153,6 +154,7 @@ def build_particles(scene):
         columns["body"].append(np.full(len(x), number))
         columns["fixed"].append(fixed)
         columns["clamp"].append(clamp)
+        columns["total_lagrangian"].append(np.full(len(x), body.formulation == "total-lagrangian"))
         columns["material"].append(np.full(len(x), material_names.index(body.material)))
     _check_overlap(positions, dx)
     material = np.concatenate(columns["material"])
@@ -185,4 +187,5 @@ def build_particles(scene):
         h=h,
         dx=dx,
         body_names=tuple(scene.bodies),
+        total_lagrangian=np.concatenate(columns["total_lagrangian"]),
     )

@@ -28,6 +28,7 @@ The format, with every key optional except where marked::
     clamped_sides = ["bottom", "top"]  # clamp regions added beyond these faces
     clamp_depth = 0.025        # their depth (m); omit for one kernel support, 2h
     fixed_rows = []            # the paper's clamp: these outermost rows of the body held fixed
+    formulation = "updated-lagrangian"  # or "total-lagrangian" (sphref/total_lagrangian.py)
 
 Unknown keys and impossible values raise :class:`SceneError` with a message naming the key.
 """
@@ -52,6 +53,7 @@ class SceneError(ValueError):
 
 
 FIXED_ROW_SIDES = ("bottom", "top", "left", "right")
+FORMULATIONS = ("updated-lagrangian", "total-lagrangian")
 
 DEFAULT_H_OVER_DX = {2: 1.5, 3: 1.3}
 """In 2-D, h = 1.5 dx puts the nearest lattice neighbours (q = dx/h = 2/3) at the cubic spline's
@@ -82,6 +84,7 @@ class SimulationSettings:
     stop_when_separated: bool = False  # end the run once the projectile is out of contact and moving back
     separation_hold: float = 1e-3  # time out of contact that counts as "for good" (s)
     neighbour_skin: float = 0.1  # Verlet-list skin in units of h; 0 searches afresh at every evaluation
+    hourglass_coefficient: float = 1.0  # Ganzenmüller (2015) alpha, total-Lagrangian bodies only (README)
 
 
 @dataclass
@@ -97,6 +100,7 @@ class Body:
     fixed_rows: list[str] = field(default_factory=list)  # outermost lattice rows held at zero velocity (paper, Sec. 3)
     clamped_sides: list[str] = field(default_factory=list)  # faces beyond which a clamp region is added
     clamp_depth: float | None = None  # depth of each clamp region (m); None: one kernel support, 2h
+    formulation: str = "updated-lagrangian"  # SPH inside the body: "updated-lagrangian" (paper) or "total-lagrangian"
 
 
 @dataclass
@@ -196,7 +200,8 @@ def _validate_simulation(sim):
     for key in ("resolution", "h_over_dx", "end_time", "cfl", "output_interval", "snapshot_interval",
                 "artificial_stress_exponent"):
         _positive(getattr(sim, key), f"simulation.{key}")
-    for key in ("alpha", "beta", "artificial_stress_epsilon", "separation_hold", "neighbour_skin"):
+    for key in ("alpha", "beta", "artificial_stress_epsilon", "separation_hold", "neighbour_skin",
+                "hourglass_coefficient"):
         if getattr(sim, key) < 0:
             raise SceneError(f"simulation.{key} must be >= 0, got {getattr(sim, key)}")
     if sim.cfl > 1.0:
@@ -230,6 +235,8 @@ def _validate_body(name, body, sim, materials):
                 raise SceneError(f"{prefix}.{key} entry '{side}' is not one of {', '.join(FIXED_ROW_SIDES)}")
         if len(set(getattr(body, key))) != len(getattr(body, key)):
             raise SceneError(f"{prefix}.{key} names a side twice: {getattr(body, key)}")
+    if body.formulation not in FORMULATIONS:
+        raise SceneError(f"{prefix}.formulation '{body.formulation}' is not one of {', '.join(FORMULATIONS)}")
     if body.clamp_depth is not None:
         support = 2.0 * sim.h_over_dx * sim.resolution
         if not math.isfinite(body.clamp_depth) or body.clamp_depth < support * (1 - 1e-9):

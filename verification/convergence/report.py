@@ -1,2 +1,194 @@
-def write_report(runs, here):
-    raise NotImplementedError
+"""REPORT.md of the convergence study: every measure against dx, its observed order, a Richardson
+extrapolation with an error estimate, the energy partition, whether every body stayed in one piece,
+and the cost of each case. Every number is computed here from the finished runs.
+"""
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sphref import io
+from verification.convergence.studies import SETUPS
+from verification.record import markdown_table, new_figure, save_figure
+
+REFINEMENT = 2.0  # each resolution halves dx
+
+
+@dataclass
+class Case:
+    dx: float
+    summary: dict
+    history: dict
+
+
+def load_setup(runs, setup):
+    """The finished cases of a setup, coarsest first."""
+    cases = []
+    for value in setup.resolutions:
+        directory = Path(runs) / setup.name / "cases" / value
+        if (directory / "summary.json").exists():
+            cases.append(Case(float(value), json.loads((directory / "summary.json").read_text()),
+                              io.read_history(directory / "history.csv")))
+    return sorted(cases, key=lambda case: -case.dx)
+
+
+def _plastic_body(summary):
+    """The body that yields in this setup (the one with plastic work), or None for an elastic run."""
+    dissipation = {name: m["plastic_dissipation"] for name, m in summary["measures"].items()}
+    name = max(dissipation, key=dissipation.get)
+    return name if dissipation[name] > 0 else None
+
+
+def measures(summary):
+    """{measure name: value or None} of one case; None where a measure does not apply or is missing."""
+    energy = summary["energy"]
+    initial = energy["initial"]
+    plastic = _plastic_body(summary)
+    values = {
+        "coefficient of restitution": summary.get("coefficient_of_restitution"),
+        "turn-back time (ms)": None if summary.get("turn_back_time") is None else 1e3 * summary["turn_back_time"],
+        "wall peak deflection (mm)": 1e3 * summary["measures"]["wall"]["peak_displacement"],
+        "viscous work / initial energy": energy["viscous_work"] / initial,
+        "plastic work / initial energy": energy["plastic_work"] / initial,
+        "energy residual / initial energy": energy["residual_fraction"],
+    }
+    if plastic:
+        m = summary["measures"][plastic]
+        values |= {
+            f"max plastic strain, {plastic} (paper)": summary["max_plastic_strain"][plastic],
+            f"plastic strain exceeded by 1 % of the {plastic}": m["plastic_strain_exceeded_by_1_percent"],
+            f"plastic strain exceeded by 5 % of the {plastic}": m["plastic_strain_exceeded_by_5_percent"],
+            f"mean plastic strain, {plastic}": m["mean_plastic_strain"],
+        }
+    return values
+
+
+@dataclass
+class Convergence:
+    """Richardson analysis of a measure from its three finest values f1 (finest), f2, f3."""
+
+    order: float | None  # observed order p, where the three differences are monotone
+    extrapolated: float | None  # f1 + (f1 - f2) / (2^p - 1)
+    error_estimate: float | None  # |extrapolated - f1|, else |f1 - f2| (the last change)
+    last_change: float | None  # f1 - f2
+    note: str
+
+
+def richardson(values):
+    """Observed order and extrapolation from values ordered coarsest to finest (None entries skipped)."""
+    finite = [v for v in values if v is not None and math.isfinite(v)]
+    if len(finite) < 2 or len(finite) != len(values):
+        return Convergence(None, None, None, None, "a resolution is missing or has no value")
+    f1, f2 = finite[-1], finite[-2]
+    if len(finite) < 3:
+        return Convergence(None, None, abs(f1 - f2), f1 - f2, "two resolutions: no order")
+    f3 = finite[-3]
+    fine, coarse = f1 - f2, f2 - f3
+    if fine == 0.0:
+        return Convergence(None, f1, 0.0, 0.0, "the two finest agree exactly")
+    if coarse == 0.0 or fine / coarse <= 0.0:
+        return Convergence(None, None, abs(fine), fine, "not monotone: not in the asymptotic range")
+    order = math.log(coarse / fine) / math.log(REFINEMENT)
+    if order <= 0.0:
+        return Convergence(order, None, abs(fine), fine, "the changes grow under refinement: diverging")
+    extrapolated = f1 + fine / (REFINEMENT**order - 1.0)
+    return Convergence(order, extrapolated, abs(extrapolated - f1), fine, "monotone")
+
+
+def _figure_measures(setup, cases, table, out_dir):
+    names = list(table)
+    columns = 3
+    rows = math.ceil(len(names) / columns)
+    fig, axes = new_figure(columns, 4.2, 3.0, nrows=rows)
+    axes = np.atleast_1d(axes).ravel()
+    dx_mm = np.array([case.dx * 1e3 for case in cases])
+    for ax, name in zip(axes, names):
+        values, result = table[name]
+        shown = [(d, v) for d, v in zip(dx_mm, values) if v is not None]
+        if shown:
+            ax.semilogx(*zip(*shown), "o-", color="C0", label="sphref")
+        if result.extrapolated is not None:
+            ax.axhline(result.extrapolated, color="C3", ls="--", lw=1,
+                       label=f"extrapolated (order {result.order:.2f})")
+            ax.legend(fontsize=7)
+        ax.set_title(name, fontsize=8)
+        ax.set_xlabel("particle spacing dx (mm)", fontsize=8)
+        ax.invert_xaxis()
+        ax.grid(alpha=0.3, which="both")
+        ax.tick_params(labelsize=7)
+    for ax in axes[len(names):]:
+        ax.set_visible(False)
+    fig.suptitle(f"{setup.title}: measures against dx (finer to the right)", fontsize=10)
+    return save_figure(fig, out_dir, f"convergence_{setup.name}.png")
+
+
+def _figure_energy(loaded, out_dir):
+    fig, axes = new_figure(3, 4.2, 3.4)
+    for k, (setup, cases) in enumerate(loaded):
+        if not cases:
+            continue
+        dx_mm = [case.dx * 1e3 for case in cases]
+        for ax, key in zip(axes, ("viscous_work", "plastic_work", "residual")):
+            share = [case.summary["energy"][key] / case.summary["energy"]["initial"] for case in cases]
+            ax.semilogx(dx_mm, share, "o-", color=f"C{k}", label=setup.name)
+    for ax, title in zip(axes, ("artificial viscosity's work", "plastic work", "energy residual")):
+        ax.set_title(f"{title} / initial energy", fontsize=9)
+        ax.set_xlabel("particle spacing dx (mm)", fontsize=8)
+        ax.invert_xaxis()
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Energy partition at the end of each run against dx (finer to the right)", fontsize=10)
+    return save_figure(fig, out_dir, "convergence_energy.png")
+
+
+def _fmt(value, digits=4):
+    if value is None:
+        return "—"
+    return f"{value:.{digits}g}"
+
+
+def write_report(runs, out_dir):
+    out_dir = Path(out_dir)
+    lines = ["# Convergence of the paper scenes under refinement", "",
+             "Generated by `python -m verification.convergence` from the runs in `verification/convergence/runs/`",
+             "(not committed: snapshots). Each setup runs the built-in scene with its defaults at every particle",
+             "spacing; the orders and extrapolations use the three finest spacings (refinement ratio 2):",
+             "p = log2((f3 − f2)/(f2 − f1)), f∞ = f1 + (f1 − f2)/(2^p − 1), error estimate |f∞ − f1|. Where the",
+             "changes are not monotone there is no order, and the error estimate is the last change |f1 − f2|.", ""]
+    loaded = [(setup, load_setup(runs, setup)) for setup in SETUPS]
+    for setup, cases in loaded:
+        lines += [f"## {setup.title} (`{setup.name}`)", ""]
+        if not cases:
+            lines += ["Not run yet.", ""]
+            continue
+        lines += [f"Scene `{setup.scene}` with {', '.join(f'`{o}`' for o in setup.overrides)}.", ""]
+        missing = [value for value in setup.resolutions if float(value) not in [case.dx for case in cases]]
+        if missing:
+            lines += [f"Still to run: dx = {', '.join(missing)} m.", ""]
+        per_case = [measures(case.summary) for case in cases]
+        names = list(dict.fromkeys(name for values in per_case for name in values))
+        table = {}
+        for name in names:
+            values = [values.get(name) for values in per_case]
+            table[name] = (values, richardson(values))
+        header = ["measure", *[f"dx = {case.dx * 1e3:g} mm" for case in cases], "order", "extrapolated",
+                  "error estimate", "note"]
+        rows = [[name, *[_fmt(v) for v in values], _fmt(result.order, 3), _fmt(result.extrapolated),
+                 _fmt(result.error_estimate, 2), result.note] for name, (values, result) in table.items()]
+        lines += [markdown_table(header, rows), ""]
+        lines += [f"![{setup.name}]({_figure_measures(setup, cases, table, out_dir)})", ""]
+        intact_rows = []
+        for case in cases:
+            s = case.summary
+            broken = [f"{body} at {1e3 * t:.2f} ms ({s['pieces'][body]} pieces)"
+                      for body, t in s["broken_at"].items() if t is not None]
+            intact_rows.append([f"{case.dx * 1e3:g}", s["status"], "yes" if all(s["intact"].values()) else "NO",
+                                "; ".join(broken) or "—", s["n_particles"], s["n_steps"],
+                                f"{1e3 * s['time']:.2f}", f"{s['wall_time_s']:.0f}", f"{s['us_per_particle_step']:.2f}"])
+        lines += [markdown_table(["dx (mm)", "status", "every body intact", "broken", "particles", "steps",
+                                  "simulated (ms)", "wall time (s)", "µs per particle-step"], intact_rows), ""]
+    lines += ["## Energy partition", "", f"![energy]({_figure_energy(loaded, out_dir)})", ""]
+    (out_dir / "REPORT.md").write_text("\n".join(lines) + "\n")

@@ -1,0 +1,163 @@
+"""Total-Lagrangian SPH for the inside of a body: an option beyond the paper, for bodies that must not break.
+
+The paper's SPH (Cleary 2009, Sec. 2) is updated-Lagrangian: the kernel is evaluated between the
+particles' current positions, so two particles of one body that drift more than 2h apart never
+interact again, and in tension the pair force is unstable (Swegle et al. 1995). In the
+total-Lagrangian form the kernel and its gradient are evaluated once, in the initial (reference)
+configuration, and a body's particles keep the neighbours they started with; the tensile instability
+is absent by construction (Belytschko et al. 2000). The equations here follow Bonet & Lok (1999) and
+Ganzenmüller (2015), "An hourglass control algorithm for Lagrangian Smooth Particle Hydrodynamics",
+Comput. Methods Appl. Mech. Engrg. 286, 87-106; LAMMPS' Smooth Mach Dynamics (tlsph), SPHinXsys and
+TrixiParticles.jl use the same form for solids.
+
+With X the reference positions, V0_b = m_b / rho_0 the reference volumes and the corrected reference
+kernel gradient
+
+.. math:: \\tilde\\nabla W_{ab} = M_a^{-T} \\nabla_a W(X_a - X_b), \\qquad
+          M_a = \\sum_b V^0_b (X_b - X_a) \\otimes \\nabla_a W(X_a - X_b)
+
+(which makes the deformation gradient exact for any affine motion, at the surface too):
+
+- deformation gradient and its rate, F_a = sum_b V0_b (x_b - x_a) (x) grad~W_ab and
+  dF_a/dt = sum_b V0_b (v_b - v_a) (x) grad~W_ab; the velocity gradient L = dF/dt F^-1 replaces the
+  SPH velocity gradient as the input of Eqs. (7)-(9), and the continuity equation (3) becomes
+  d rho/dt = -rho tr L;
+- momentum, with the first Piola-Kirchhoff stress P = J sigma F^-T (J = det F),
+  m_a dv_a/dt = sum_b V0_a V0_b (P_a grad~W_ab - P_b grad~W_ba): it conserves linear momentum, and its
+  work is exactly minus the stress power sum_a V0_a P_a : dF_a/dt;
+- Ganzenmüller's hourglass control, a pair force against the part of the relative displacement that
+  F does not explain (see :func:`hourglass_force`);
+- Monaghan's artificial viscosity, evaluated in the current configuration on the reference pairs.
+
+Pairs between bodies, and inside updated-Lagrangian bodies, are untouched: contact works as before.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from sphref import equations
+from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel_and_derivative
+from sphref.neighbours import PairScatter, Pairs
+
+
+def _outer(a, b):
+    """Pairwise outer products a (x) b of (d, P) arrays, (d, d, P)."""
+    return a[:, None, :] * b[None, :, :]
+
+
+def _apply(A, b):
+    """Per-pair matrix-vector products A b, A (d, d, P) and b (d, P) -> (d, P)."""
+    return np.einsum("klp,lp->kp", A, b)
+
+
+@dataclass
+class ReferenceConfiguration:
+    """The fixed pairs of the total-Lagrangian bodies and everything about them that never changes.
+
+    Attributes
+    ----------
+    i, j : (P,) pair members (each pair once, i < j, both in the same total-Lagrangian body).
+    X_ab : (d, P) reference separations X_a - X_b.
+    W0_ab : (P,) reference kernel values W(|X_ab|).
+    grad_i, grad_j : (d, P) corrected reference gradients grad~W_ij (of i) and grad~W_ji (of j).
+    V0 : (N,) reference volumes m / rho_0.
+    members : (N,) bool, the particles of total-Lagrangian bodies.
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    X_ab: np.ndarray
+    W0_ab: np.ndarray
+    grad_i: np.ndarray
+    grad_j: np.ndarray
+    V0: np.ndarray
+    members: np.ndarray
+    scatter: PairScatter
+    h: float
+    hourglass_coefficient: float
+    youngs_modulus: np.ndarray  # (N,) E of each particle's material, scales the hourglass force
+
+    @classmethod
+    def build(cls, particles, members, youngs_modulus, hourglass_coefficient):
+        """Reference pairs (r < 2h, same body) of the particles in ``members`` at their current positions."""
+        p = particles
+        index = np.flatnonzero(members)
+        local = cKDTree(p.x[index]).query_pairs(SUPPORT_RADIUS_IN_H * p.h, output_type="ndarray")
+        i, j = index[local[:, 0]], index[local[:, 1]]
+        keep = p.body[i] == p.body[j]
+        order = np.lexsort((j[keep], i[keep]))
+        i, j = np.ascontiguousarray(i[keep][order]), np.ascontiguousarray(j[keep][order])
+        X_ab = (p.x[i] - p.x[j]).T
+        r = np.sqrt(np.einsum("kp,kp->p", X_ab, X_ab))
+        W0, dWdr = kernel_and_derivative(r, p.h, p.dim)
+        grad = dWdr / r * X_ab  # grad_a W(X_a - X_b) of a = i; that of b = j is -grad
+        V0 = p.m / p.rho0
+        scatter = PairScatter(i, j, p.n)
+        # M_a = sum_b V0_b (X_b - X_a) (x) grad_a W_ab: the same outer product -X_ab (x) grad for both members
+        shape = _outer(-X_ab, grad)
+        M = scatter(V0[j] * shape, V0[i] * shape)
+        M[~members] = np.eye(p.dim)
+        M_inverse_T = np.linalg.inv(M).transpose(0, 2, 1)
+        grad_i = _apply(equations.per_pair(M_inverse_T, i), grad)
+        grad_j = -_apply(equations.per_pair(M_inverse_T, j), grad)
+        return cls(i=i, j=j, X_ab=X_ab, W0_ab=W0, grad_i=grad_i, grad_j=grad_j, V0=V0, members=members,
+                   scatter=scatter, h=p.h, hourglass_coefficient=hourglass_coefficient, youngs_modulus=youngs_modulus)
+
+    def gradient(self, field):
+        """sum_b V0_b (f_b - f_a) (x) grad~W_ab of a per-particle vector field f (N, d): F for f = x, dF/dt for f = v.
+
+        Returns (N, d, d); the identity for particles outside the total-Lagrangian bodies.
+        """
+        f_ab = equations.per_pair(field, self.i) - equations.per_pair(field, self.j)
+        result = self.scatter(self.V0[self.j] * _outer(-f_ab, self.grad_i), self.V0[self.i] * _outer(f_ab, self.grad_j))
+        result[~self.members] = np.eye(field.shape[1])
+        return result
+
+    def current_pairs(self, x):
+        """The reference pairs with their current geometry, as :class:`sphref.neighbours.Pairs`."""
+        d = x.shape[1]
+        x_ab = equations.per_pair(x, self.i) - equations.per_pair(x, self.j)
+        r_ab = np.sqrt(np.einsum("kp,kp->p", x_ab, x_ab))
+        W, dWdr = kernel_and_derivative(r_ab, self.h, d)
+        return Pairs(i=self.i, j=self.j, x_ab=x_ab, r_ab=r_ab, W_ab=W, gradW_ab=dWdr / r_ab * x_ab,
+                     same_body=np.ones(len(self.i), dtype=bool), scatter=self.scatter)
+
+
+def first_piola_kirchhoff(sigma, F):
+    """P = J sigma F^-T with J = det F, (N, d, d), from the in-plane block of the Cauchy stress sigma."""
+    d = F.shape[1]
+    return np.linalg.det(F)[:, None, None] * sigma[:, :d, :d] @ np.linalg.inv(F).transpose(0, 2, 1)
+
+
+def stress_force(reference, P):
+    """m_a dv_a/dt from the stress: sum_b V0_a V0_b (P_a grad~W_ab - P_b grad~W_ba), (N, d)."""
+    ref = reference
+    pair_force = ref.V0[ref.i] * ref.V0[ref.j] * (
+        _apply(equations.per_pair(P, ref.i), ref.grad_i) - _apply(equations.per_pair(P, ref.j), ref.grad_j))
+    return ref.scatter(pair_force, -pair_force)
+
+
+def hourglass_force(reference, F, pairs):
+    """Ganzenmüller (2015) hourglass control: a pair force against displacements that F does not explain.
+
+    For a pair (a, b) each member predicts the current separation from its own deformation gradient,
+    F_a X_ab; the errors projected on the current direction, delta_a = (F_a X_ab - x_ab) . x_ab/|x_ab|
+    (and likewise delta_b), give the pair force on a
+
+    .. math:: \\mathbf{f}_a = \\frac{\\alpha}{2} \\frac{V^0_a V^0_b W^0_{ab}}{|X_{ab}|^2}\\,
+              \\frac{E_a + E_b}{2} (\\delta_a + \\delta_b) \\frac{\\mathbf{x}_{ab}}{|\\mathbf{x}_{ab}|}
+
+    and -f_a on b. It vanishes for every affine motion, where F X_ab = x_ab exactly.
+    Returns (N, d) and the (d, P) pair force on the first members.
+    """
+    ref = reference
+    direction = pairs.x_ab / pairs.r_ab
+    delta_i = np.einsum("kp,kp->p", _apply(equations.per_pair(F, ref.i), ref.X_ab) - pairs.x_ab, direction)
+    delta_j = np.einsum("kp,kp->p", _apply(equations.per_pair(F, ref.j), ref.X_ab) - pairs.x_ab, direction)
+    X2 = np.einsum("kp,kp->p", ref.X_ab, ref.X_ab)
+    E = 0.5 * (ref.youngs_modulus[ref.i] + ref.youngs_modulus[ref.j])
+    magnitude = 0.5 * ref.hourglass_coefficient * ref.V0[ref.i] * ref.V0[ref.j] * ref.W0_ab / X2 * E * (delta_i + delta_j)
+    pair_force = magnitude * direction
+    return ref.scatter(pair_force, -pair_force), pair_force

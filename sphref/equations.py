@@ -4,7 +4,7 @@ Each function is one equation, in the paper's order and symbols. Arrays: positio
 (N, d); stresses are always (N, 3, 3) so that plane strain (d = 2) keeps S_zz. Pair quantities put the
 pair index last, (d, P) or (d, d, P), as :class:`sphref.neighbours.Pairs` explains.
 
-Contact between bodies (a modelling decision the paper leaves open, DESIGN.md item 4): a pair of
+Contact between bodies (a modelling decision the paper leaves open: docs/modelling.md, decision 4): a pair of
 particles from different bodies interacts only by pressure and artificial viscosity, and only in
 compression, so that bodies can push on each other and part again; the velocity gradient of
 Eqs. (8)-(9) uses same-body neighbours only. The continuity equation (3) uses the other body's
@@ -35,7 +35,7 @@ def density_rate(pairs, m, v_ab, P=None):
     Both members of a pair get the same v_ab . grad_a W_ab, since swapping a and b flips both factors.
 
     A neighbour b from another body counts for particle a only while a is in compression, P_a >= 0
-    (DESIGN.md item 4). The momentum equation passes no tension between bodies, so with this rule each
+    (docs/modelling.md, decision 4). The momentum equation passes no tension between bodies, so with this rule each
     cross-body term changes a's internal energy by exactly the work its contact force does. Without it,
     bodies that part leave their contact faces in spurious tension (hundreds of MPa in the bar-on-bar
     check of verification/), and energy appears from nowhere.
@@ -203,9 +203,9 @@ def acceleration(pairs, m, rho, sigma, P, Pi, g, artificial_stress_term=None):
 
     The paper prints "+ Pi_ab I". With sigma = -P I + S and Pi_ab >= 0 for approaching pairs that sign
     would make the viscosity pull approaching particles together; Monaghan (1992) adds Pi_ab to
-    P_a/rho_a^2 + P_b/rho_b^2, which in terms of sigma is "- Pi_ab I" (DESIGN.md item 3).
+    P_a/rho_a^2 + P_b/rho_b^2, which in terms of sigma is "- Pi_ab I" (docs/modelling.md, decision 3).
 
-    Pairs from different bodies carry compression only (DESIGN.md item 4):
+    Pairs from different bodies carry compression only (docs/modelling.md, decision 4):
     (-(max(P_a, 0)/rho_a^2 + max(P_b, 0)/rho_b^2) - Pi_ab) I . grad_a W_ab.
 
     Parameters

@@ -6,7 +6,7 @@ plasticity limiting of Eqs. (12)-(16) has already been applied to S by the integ
 sigma; Eq. (6) gives the acceleration; Eqs. (3) and (7)-(9) give the rates of density and S.
 
 The integrator is the second-order Improved Euler predictor-corrector (Heun's method). Plasticity
-inside it follows DESIGN.md item 7: the predicted S is returned to the yield surface provisionally
+inside it follows docs/modelling.md, decision 7: the predicted S is returned to the yield surface provisionally
 (the plastic history is not touched), and eps_p and sigma_y are committed once per step, from the
 corrected S. Every stored S is therefore on or inside the yield surface.
 """

@@ -15,7 +15,7 @@ class Material:
     Attributes
     ----------
     density : float
-        Reference density rho_0 (kg/m^3). The paper does not give it (DESIGN.md item 1).
+        Reference density rho_0 (kg/m^3). The paper does not give it (docs/modelling.md, decision 1).
     bulk_modulus : float
         K (Pa), Table 1.
     shear_modulus : float

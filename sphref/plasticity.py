@@ -39,7 +39,7 @@ def radial_return(S_trial, sigma_y, G, H):
 
         S^{ij} = r_s S_{Tr}^{ij} \\quad (15), \\qquad r_s = \\frac{\\sigma_y + \\Delta\\sigma_y}{\\sigma_{vm}} \\quad (16)
 
-    Eq. (16) is evaluated with the *updated* yield stress (DESIGN.md item 7): only then does the
+    Eq. (16) is evaluated with the *updated* yield stress (docs/modelling.md, decision 7): only then does the
     returned stress lie on the hardened yield surface, sigma_vm(S) = sigma_y + H delta_eps_p, with
     sigma_vm(S_Tr) - sigma_vm(S) = 3 G delta_eps_p. Elsewhere nothing changes. The caller adds
     delta_eps_p to eps_p (Eq. 13).

@@ -58,7 +58,7 @@ FORMULATIONS = ("updated-lagrangian", "total-lagrangian")
 DEFAULT_H_OVER_DX = {2: 1.5, 3: 1.3}
 """In 2-D, h = 1.5 dx puts the nearest lattice neighbours (q = dx/h = 2/3) at the cubic spline's
 inflection point, out of the range W'' > 0 in which tension is unstable (Swegle et al. 1995); at
-1.25 dx (q = 0.8) the elastic wall tears at 5 mm (README, modelling decision 11). In 3-D, 1.3 dx
+1.25 dx (q = 0.8) the elastic wall tears at 5 mm (docs/modelling.md, decision 11). In 3-D, 1.3 dx
 makes the SPH gradient of a linear field on a lattice most nearly exact (0.65 %, verification/report,
 check 1); the 3-D tensile case has not been measured."""
 

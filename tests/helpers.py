@@ -11,9 +11,9 @@ from sphref.kernel import kernel
 from sphref.neighbours import NeighbourList
 from sphref.particles import Particles
 
-RHO0 = 7850.0  # DESIGN.md item 1
+RHO0 = 7850.0  # docs/modelling.md, decision 1
 K = 1.22e10  # Table 1, both bodies
-G_PROJECTILE, G_WALL = 2.67e7, 2.67e9  # Table 1 as printed (DESIGN.md item 2)
+G_PROJECTILE, G_WALL = 2.67e7, 2.67e9  # Table 1 as printed (docs/modelling.md, decision 2)
 DX = 0.01
 H_OVER_DX = 1.3
 C0 = float(np.sqrt(K / RHO0))  # bulk sound speed of Eq. (10), both bodies

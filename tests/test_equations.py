@@ -1,6 +1,6 @@
 """One hand-checkable test per equation, Cleary (2009) Eqs. (3)-(16) and Gray et al. (2001).
 
-Each expected number is computed in the test from the printed formula (STYLE.md item 10), on two or
+Each expected number is computed in the test from the printed formula (a hand-checkable test per equation), on two or
 three particles or on a small lattice, never by calling the function under test a second time.
 """
 
@@ -517,7 +517,7 @@ def test_radial_return_by_hand():
     out = radial_return(np.stack([S_trial, S_inside]), np.full(2, sigma_y), np.full(2, G), np.full(2, H_mod))
     d_eps = (2 * sigma_y - sigma_y) / (3 * G + H_mod)  # Eq. (12)
     new_yield = sigma_y + H_mod * d_eps  # Eq. (14)
-    r_s = new_yield / (2 * sigma_y)  # Eq. (16) with the updated yield stress (DESIGN.md item 7)
+    r_s = new_yield / (2 * sigma_y)  # Eq. (16) with the updated yield stress (docs/modelling.md, decision 7)
     np.testing.assert_allclose(out.delta_eps_p, [d_eps, 0.0], rtol=1e-14)
     np.testing.assert_allclose(out.sigma_y, [new_yield, sigma_y], rtol=1e-14)
     np.testing.assert_allclose(out.S[0], r_s * S_trial, rtol=1e-14)  # Eq. (15)

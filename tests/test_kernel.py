@@ -1,7 +1,7 @@
 """The cubic-spline kernel, Cleary (2009) Eqs. (1)-(2): moments, smoothness, support, gradient.
 
 Moments are integrated with scipy.integrate.quad over the radial measure of each dimension
-(2 dr, 2 pi r dr, 4 pi r^2 dr), as PySPH's kernel tests do (STYLE.md item 11).
+(2 dr, 2 pi r dr, 4 pi r^2 dr), as PySPH's kernel tests do.
 """
 
 import numpy as np

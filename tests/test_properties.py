@@ -240,7 +240,7 @@ def test_radial_return_lands_on_the_updated_yield_surface(trial, traceless):
 
 
 # --------------------------------------------------------------------------------------------------
-# (f) the artificial viscosity only removes kinetic energy (DESIGN.md item 3)
+# (f) the artificial viscosity only removes kinetic energy (docs/modelling.md, decision 3)
 
 
 @given(clouds())

@@ -69,7 +69,7 @@ def _integrate_three_particles(cfl, end_time=2e-5):
 
 
 def test_improved_euler_is_second_order():
-    # Sec. 2.3's predictor-corrector: errors against a run at cfl 0.005 fall as cfl^2 (STYLE.md item 9).
+    # Sec. 2.3's predictor-corrector: errors against a run at cfl 0.005 fall as cfl^2 (the observed order is asserted, not only closeness).
     # Measured slopes: 2.03 (x), 2.2 (v), 2.1 (rho); a first-order corrector would give about 1.
     reference = _integrate_three_particles(0.005)
     cfls = np.array([0.4, 0.2, 0.1, 0.05])
@@ -153,7 +153,7 @@ def test_coarse_run_plasticity(bounce):
     assert s["max_plastic_strain"]["wall"] == 0.0 and np.all(p.eps_p[wall] == 0.0)  # the wall is elastic
     assert s["max_plastic_strain"]["overall"] == s["max_plastic_strain"]["projectile"]
     assert np.all(np.diff(result.history["max_eps_p_projectile"]) >= 0.0)
-    # every stored stress is on or inside the yield surface (DESIGN.md item 7); H = 0 keeps sigma_y = Y
+    # every stored stress is on or inside the yield surface (docs/modelling.md, decision 7); H = 0 keeps sigma_y = Y
     assert np.all(von_mises_stress(p.S[projectile]) <= 5e6 * (1 + 1e-12))
     assert np.all(p.sigma_y[projectile] == 5e6)
     # the fixed rows of the wall have not moved

@@ -29,7 +29,7 @@ def test_builtin_scenes_load(name):
     assert (sim.dimension, sim.resolution, sim.h_over_dx, sim.end_time) == (2, 0.01, 1.5, 0.015)
     assert (sim.alpha, sim.beta) == (1.0, 2.0)  # the paper's values
     assert sim.gravity == [0.0, 0.0]  # filled in by validation
-    for material in scene.materials.values():  # Table 1 and DESIGN.md items 1-2
+    for material in scene.materials.values():  # Table 1 and docs/modelling.md, decisions 1-2
         assert material.density == 7850.0 and material.bulk_modulus == 1.22e10
     assert scene.materials["projectile"].shear_modulus == 2.67e7
     assert scene.materials["wall"].shear_modulus == 2.67e9

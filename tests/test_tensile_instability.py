@@ -1,4 +1,4 @@
-"""The evidence for the artificial stress default (README, modelling decision 6).
+"""The evidence for the artificial stress default (docs/modelling.md, decision 6).
 
 In the plastic-projectile scene the elastic wall is stretched into a membrane. Without the Gray et
 al. (2001) artificial stress it breaks where the projectile strikes it (SPH's tensile instability) and

@@ -1,4 +1,4 @@
-"""The verification suite in quick mode (issue 3): every analytic check must pass.
+"""The verification suite in quick mode: every analytic check must pass.
 
 All checks run once for this module (about two minutes), into a temporary report directory; a failure
 names every failed check with its measured value, analytic value and tolerance.

@@ -7,7 +7,7 @@
     wave theory: the contact lasts 2L/c with c the plane-strain bar speed sqrt(E / ((1 - nu^2) rho_0)),
     the contact force is constant, F0 = M v0 / (2L/c) per bar of mass M, and the bars part with their
     velocities exchanged (striker at rest, target at v0). This also tests the contact model of
-    DESIGN.md item 4: the bodies must part again.
+    docs/modelling.md, decision 4: the bodies must part again.
 (c) The energy ledger of an elastic collision closes: kinetic + elastic + viscous work (and the work of
     the artificial stress, booked separately, see ``summary['energy']``) stays within 1 % of the
     initial energy, i.e. |residual| <= 1 % of it throughout the run. Shown for the bars of (b) and for
@@ -42,9 +42,9 @@ ROUND_OFF = 1e-12
 ROUND_OFF_REASON = ("an inactive return mapping (r_s = 1 exactly) leaves S bit-identical; 1e-12 relative "
                     "allows only for round-off")
 WAVE_TOLERANCE = 0.05
-WAVE_REASON = "issue 3: within 5 % of 1-D wave theory at the finest resolution"
+WAVE_REASON = "verification target: within 5 % of 1-D wave theory at the finest resolution"
 LEDGER_TOLERANCE = 0.01
-LEDGER_REASON = "issue 3: kinetic + elastic + viscous (+/- artificial-stress) work within 1 % of the initial energy"
+LEDGER_REASON = "verification target: kinetic + elastic + viscous (+/- artificial-stress) work within 1 % of the initial energy"
 PART_TOLERANCE = 0.01
 PART_REASON = ("1-D theory: the contact force is exactly zero once the bars have parted; 1 % of F0 allows for "
                "round-off and ringing")

@@ -28,15 +28,15 @@ SCENE_H_OVER_DX = DEFAULT_H_OVER_DX  # the solver's default h/dx for each dimens
 DIMENSIONS = (1, 2, 3)
 SOLVER_DIMENSIONS = (2, 3)  # the solver runs plane strain (2) and 3-D; 1-D is tabulated only
 
-# Quadrature is exact up to round-off (see the module docstring); 1e-8 is the issue's bound and is
+# Quadrature is exact up to round-off (see the module docstring); 1e-8 is the verification target's bound and is
 # some 1e7 times the round-off of summing a few thousand terms of size ~1.
 QUADRATURE_TOLERANCE = 1e-8
-QUADRATURE_REASON = ("issue 3: quadrature to 1e-8; the rule is exact for the piecewise-polynomial "
+QUADRATURE_REASON = ("verification target: quadrature to 1e-8; the rule is exact for the piecewise-polynomial "
                      "integrand, so only round-off (~1e-15) remains")
 # The lattice error does not vanish under refinement at fixed h/dx: it is a property of the kernel and
-# of h/dx. 1 % is the issue's bound for the scenes' default h/dx (1.25 in 2-D, 1.3 in 3-D).
+# of h/dx. 1 % is the verification target's bound for the scenes' default h/dx (1.5 in 2-D, 1.3 in 3-D).
 LATTICE_TOLERANCE = 0.01
-LATTICE_REASON = "issue 3: interior error at the default h/dx (1.25 in 2-D, 1.3 in 3-D) under 1 %"
+LATTICE_REASON = "verification target: interior error at the default h/dx (1.5 in 2-D, 1.3 in 3-D) under 1 %"
 
 
 def _gauss(a, b, n):
@@ -201,7 +201,7 @@ def run(mode, out_dir):
         + ", ".join(f"{d}-D at h/dx = {best[d]:.2f}" for d in DIMENSIONS) + ".")
     W_sum = max(abs(interior[d][k[d]]["W_sum_error"]) for d in SOLVER_DIMENSIONS)
     records.append(CheckResult(CHECK, "kernel.lattice_sum_W",
-                               "max over d = 2, 3 of |Σ_b V_b W_ab − 1| at the default h/dx (1.25 in 2-D, 1.3 in 3-D)",
+                               "max over d = 2, 3 of |Σ_b V_b W_ab − 1| at the default h/dx (1.5 in 2-D, 1.3 in 3-D)",
                                W_sum, 0.0, LATTICE_TOLERANCE, "at most", LATTICE_REASON, seconds=seconds,
                                figure=figure, order_note="no resolution: fixed h/dx (tabulated against h/dx)",
                                details=lattice_details))

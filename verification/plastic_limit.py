@@ -58,7 +58,7 @@ PLASTIC_SCENE_Y = (1e4, 1e5)
 SCENE_RESOLUTIONS = {"quick": (0.02,), "full": (0.02, 0.01, 0.005)}
 SCENE_ASSERTED = {"quick": 0.02, "full": 0.01}
 SCENE_TOLERANCE = 0.03
-SCENE_REASON = ("issue 3 / paper Sec. 4.1: 'within a few per cent' ('very little difference' between the "
+SCENE_REASON = ("paper Sec. 4.1: 'within a few per cent' ('very little difference' between the "
                 "Fig. 5 curves for 1e4 and 1e5); 3 %")
 
 

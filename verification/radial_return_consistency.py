@@ -28,7 +28,7 @@ from verification.record import CheckResult, Stopwatch, markdown_table, new_figu
 CHECK = "5. Radial-return consistency"
 EXAMPLES = {"quick": 300, "full": 5000}
 TOLERANCE = 1e-12
-REASON = ("issue 3: 1e-12 relative; each property is a handful of floating-point operations, whose "
+REASON = ("verification target: 1e-12 relative; each property is a handful of floating-point operations, whose "
           "round-off is ~1e-15. Differences (2, 3) are measured relative to the stresses they are taken "
           "from (sigma_vm,trial, sigma_y,new), not to the difference itself")
 

@@ -10,7 +10,7 @@ import scipy
 
 HEADER = """# sphref verification report
 
-Analytic checks of the solver (issue 3). Each row compares one measured number with its analytic
+Analytic checks of the solver. Each row compares one measured number with its analytic
 value under the tolerance written next to it in the check's module (`verification/`), with the reason
 for that tolerance. A check that fails stays in the report, failed, with its numbers.
 Regenerate with `python -m verification --{mode} --out DIR` (or `sphref verify --{mode}`).

@@ -10,7 +10,7 @@ the only thing this check adds: :class:`PeriodicColumnNeighbours` is a
 :class:`sphref.neighbours.NeighbourList` whose k-d tree is periodic in y and whose pair separations
 are minimum-image; the rates and the Improved Euler step are the solver's own
 (:func:`sphref.integrator.improved_euler_step`), with the scenes' default settings (alpha = 1,
-beta = 2, artificial stress on, h = 1.25 dx, C = 0.3), except that the asserted shear pulse runs without
+beta = 2, artificial stress on, h = 1.5 dx, C = 0.3), except that the asserted shear pulse runs without
 the Gray et al. artificial stress: that correction acts on the tensile principal stress of pure shear
 and slows shear waves by a few per cent at every resolution, which the report measures separately.
 
@@ -46,11 +46,11 @@ N_ROWS = 10  # particle rows across the periodic column: > 2 (2h + skin) / dx, s
 TRAVEL = {"longitudinal": 0.35, "shear": 0.2}  # distance run by the pulse (m)
 RESOLUTIONS = {"quick": (0.01, 0.005, 0.0025), "full": (0.01, 0.005, 0.0025, 0.00125)}
 FIT_FROM = 0.2  # fit the front position over t in [FIT_FROM T, T]
-# Issue 3: "within 3 % of c_L at the finest". The kernel's lattice error at the default h/dx is
-# 0.1 % (check 1), and the artificial viscosity adds an O(h / pulse width) part; 3 % is the issue's
+# The verification target: "within 3 % of c_L at the finest". The kernel's lattice error at the default h/dx is
+# 0.1 % (check 1), and the artificial viscosity adds an O(h / pulse width) part; 3 % is the verification target's
 # bound and is applied to c_s as well (with the artificial stress off, see the module docstring).
 TOLERANCE = 0.03
-REASON = ("issue 3: within 3 % at the finest resolution (applied to c_s too, artificial stress off); "
+REASON = ("verification target: within 3 % at the finest resolution (applied to c_s too, artificial stress off); "
           "the kernel's lattice error is 0.1 % at the default h/dx (check 1)")
 
 

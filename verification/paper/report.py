@@ -327,7 +327,7 @@ INVESTIGATION_TEXT = """What the investigations show (numbers in the tables abov
   earlier, plasticity sets in at lower strain (Y = 2e7 Pa: ε_p 0.26 instead of 0.81) and the wall stays
   elastic at Y = 1e9 Pa, all closer to the paper; the COR levels barely move. The density therefore
   explains much of the shift of the yield-stress thresholds, not the lower COR. sphref keeps 7850
-  (DESIGN.md item 1) rather than fit ρ₀ to the paper.
+  (docs/modelling.md, decision 1) rather than fit ρ₀ to the paper.
 - **Artificial viscosity.** It removes about half of the impact energy. A tenth of it (α = 0.1) is not a
   usable alternative: the runs become unstable — the artificial stress then does work of up to twice the
   initial energy, and the elastoplastic wall breaks and lets the projectile through for Y ≤ 2e8 Pa.

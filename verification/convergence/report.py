@@ -93,7 +93,7 @@ def richardson(values):
         return Convergence(None, None, abs(fine), fine, "not monotone: not in the asymptotic range")
     order = math.log(coarse / fine) / math.log(REFINEMENT)
     if order <= 0.0:
-        return Convergence(order, None, abs(fine), fine, "the changes grow under refinement: diverging")
+        return Convergence(order, None, abs(fine), fine, "the changes grow under refinement: not yet asymptotic")
     extrapolated = f1 + fine / (REFINEMENT**order - 1.0)
     return Convergence(order, extrapolated, abs(extrapolated - f1), fine, "monotone")
 
@@ -110,10 +110,12 @@ def _figure_measures(setup, cases, table, out_dir):
         shown = [(d, v) for d, v in zip(dx_mm, values) if v is not None]
         if shown:
             ax.semilogx(*zip(*shown), "o-", color="C0", label="sphref")
-        if result.extrapolated is not None:
+        if result.order is not None and result.extrapolated is not None:
             ax.axhline(result.extrapolated, color="C3", ls="--", lw=1,
                        label=f"extrapolated (order {result.order:.2f})")
             ax.legend(fontsize=7)
+        ax.set_xticks(dx_mm, [f"{d:g}" for d in dx_mm])
+        ax.minorticks_off()
         ax.set_title(name, fontsize=8)
         ax.set_xlabel("particle spacing dx (mm)", fontsize=8)
         ax.invert_xaxis()
@@ -150,6 +152,29 @@ def _fmt(value, digits=4):
     return f"{value:.{digits}g}"
 
 
+def _summary_lines(setup, cases, table):
+    """What converges and what does not, from the table, one bullet each."""
+    if len(cases) < 2:
+        return []
+    finest, next_finest = cases[-1].dx * 1e3, cases[-2].dx * 1e3
+    lines = []
+    for name, (values, result) in table.items():
+        if result.last_change is None or values[-1] is None:
+            continue
+        scale = max(abs(values[-1]), 1e-300)
+        relative = result.error_estimate / scale
+        if result.note == "monotone":
+            verdict = (f"converges at order {result.order:.2f} to {result.extrapolated:.4g} "
+                       f"(± {result.error_estimate:.2g}, {100 * relative:.1f} % of the finest value)")
+        else:
+            verdict = (f"{result.note}; it changed by {result.last_change:+.3g} ({100 * relative:.1f} %) "
+                       f"from {next_finest:g} to {finest:g} mm")
+        lines.append(f"- {name}: {verdict}.")
+    intact = all(all(case.summary["intact"].values()) for case in cases)
+    lines.append(f"- every body stayed in one piece in every case: {'yes' if intact else 'NO (see the table below)'}.")
+    return lines + [""]
+
+
 def write_report(runs, out_dir):
     out_dir = Path(out_dir)
     lines = ["# Convergence of the paper scenes under refinement", "",
@@ -173,12 +198,15 @@ def write_report(runs, out_dir):
         table = {}
         for name in names:
             values = [values.get(name) for values in per_case]
+            if all(v == 0.0 for v in values):
+                continue  # e.g. the plastic work of an elastic run
             table[name] = (values, richardson(values))
         header = ["measure", *[f"dx = {case.dx * 1e3:g} mm" for case in cases], "order", "extrapolated",
                   "error estimate", "note"]
         rows = [[name, *[_fmt(v) for v in values], _fmt(result.order, 3), _fmt(result.extrapolated),
                  _fmt(result.error_estimate, 2), result.note] for name, (values, result) in table.items()]
         lines += [markdown_table(header, rows), ""]
+        lines += _summary_lines(setup, cases, table)
         lines += [f"![{setup.name}]({_figure_measures(setup, cases, table, out_dir)})", ""]
         intact_rows = []
         for case in cases:

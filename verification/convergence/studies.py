@@ -27,6 +27,9 @@ class Setup:
 SETUPS = [
     Setup("elastic-limit", "Elastic projectile (Y = 1e12 Pa) against the elastic wall", "plastic-projectile",
           ["materials.projectile.yield_stress=1e12", "simulation.end_time=0.02", *UNTIL_SEPARATED]),
+    Setup("elastic-limit-total-lagrangian", "Elastic limit with a total-Lagrangian wall", "plastic-projectile",
+          ["materials.projectile.yield_stress=1e12", "simulation.end_time=0.02", *UNTIL_SEPARATED,
+           'bodies.wall.formulation="total-lagrangian"']),
     Setup("plastic-projectile", "Sec. 4: elastoplastic projectile, Y = 5 MPa", "plastic-projectile",
           ["simulation.end_time=0.02", *UNTIL_SEPARATED]),
     Setup("plastic-wall", "Sec. 5: elastoplastic wall, Y = 2e8 Pa", "plastic-wall",

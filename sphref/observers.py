@@ -67,17 +67,25 @@ class Observer:
         return {}
 
 
-class Schedule:
-    """Fires at t = 0, interval, 2 interval, ... (each at the first observation at or after it)."""
+class Periodic(Observer):
+    """An observer that acts at t = 0, interval, 2 interval, ... (each at the first step at or after it)."""
 
     def __init__(self, interval):
         self.interval, self.next = interval, 0.0
 
-    def due(self, t):
-        if t >= self.next - 1e-15:
+    def act(self, run):
+        raise NotImplementedError
+
+    def _act_if_due(self, run):
+        if run.t >= self.next - 1e-15:
             self.next += self.interval
-            return True
-        return False
+            self.act(run)
+
+    def start(self, run):
+        self._act_if_due(run)
+
+    def after_step(self, run):
+        self._act_if_due(run)
 
 
 class FiniteState(Observer):
@@ -100,18 +108,18 @@ def history_columns(body_names):
     return columns
 
 
-class History(Observer):
+class History(Periodic):
     """history.csv rows at every output interval and at the end; owns the energy ledger of the summary."""
 
     def __init__(self, particles, out_dir, interval, contact=None):
+        super().__init__(interval)
         self.columns = history_columns(particles.body_names)
         self.rows = []
         self.writer = io.HistoryWriter(out_dir / "history.csv", self.columns) if out_dir else None
-        self.schedule = Schedule(interval)
         self.contact = contact
         self.initial_energy = diagnostics.kinetic_energy(particles) + diagnostics.elastic_energy(particles)
 
-    def _row(self, run):
+    def act(self, run):
         p, work = run.particles, run.work
         kinetic, elastic = diagnostics.kinetic_energy(p), diagnostics.elastic_energy(p)
         residual = (self.initial_energy + work["artificial_stress_work"] + work["hourglass_work"] - kinetic - elastic
@@ -128,17 +136,9 @@ class History(Observer):
         if self.writer:
             self.writer.write(row)
 
-    def start(self, run):
-        self._row(run)
-        self.schedule.due(run.t)
-
-    def after_step(self, run):
-        if self.schedule.due(run.t):
-            self._row(run)
-
     def finish(self, run):
         if run.error is None and self.rows[-1]["time"] != run.t:
-            self._row(run)  # the final state is always in the history
+            self.act(run)  # the final state is always in the history
         if self.writer:
             self.writer.close()
 
@@ -154,26 +154,18 @@ class History(Observer):
         }}
 
 
-class Snapshots(Observer):
+class Snapshots(Periodic):
     """An .npz snapshot of the state at every snapshot interval, from t = 0."""
 
     def __init__(self, out_dir, interval):
+        super().__init__(interval)
         self.directory = out_dir / "snapshots" if out_dir else None
-        self.schedule = Schedule(interval)
         self.count = 0
 
-    def _write(self, run):
+    def act(self, run):
         if self.directory:
             io.write_snapshot(io.snapshot_path(self.directory, self.count), run.particles, run.t, run.step)
         self.count += 1
-
-    def start(self, run):
-        if self.schedule.due(run.t):
-            self._write(run)
-
-    def after_step(self, run):
-        if self.schedule.due(run.t):
-            self._write(run)
 
 
 class Contact(Observer):
@@ -228,7 +220,7 @@ class Contact(Observer):
         }
 
 
-class Integrity(Observer):
+class Integrity(Periodic):
     """Checks at every snapshot interval and at the end that each body is still one piece.
 
     No body in sphref can fail (there is no fracture model), so a body that comes apart has broken
@@ -236,12 +228,12 @@ class Integrity(Observer):
     """
 
     def __init__(self, particles, interval):
-        self.schedule = Schedule(interval)
+        super().__init__(interval)
         self.radius = SUPPORT_RADIUS_IN_H * particles.h
         self.pieces = {name: 1 for name in particles.body_names}
         self.broken_at = {name: None for name in particles.body_names}
 
-    def _check(self, run):
+    def act(self, run):
         p = run.particles
         for name in p.body_names:
             pieces = diagnostics.count_pieces(p.x[p.body_mask(name)], self.radius)
@@ -249,17 +241,9 @@ class Integrity(Observer):
                 self.broken_at[name] = run.t
             self.pieces[name] = max(self.pieces[name], pieces)
 
-    def start(self, run):
-        if self.schedule.due(run.t):
-            self._check(run)
-
-    def after_step(self, run):
-        if self.schedule.due(run.t):
-            self._check(run)
-
     def finish(self, run):
         if run.error is None:
-            self._check(run)
+            self.act(run)
 
     def summary(self, run):
         return {"intact": {name: self.broken_at[name] is None for name in self.pieces},

@@ -15,6 +15,8 @@ from verification.convergence.studies import SETUPS
 from verification.record import markdown_table, new_figure, save_figure
 
 REFINEMENT = 2.0  # each resolution halves dx
+MIN_ORDER = 0.5  # below this observed order, or with an extrapolation farther than MAX_EXTRAPOLATION from
+MAX_EXTRAPOLATION = 0.1  # the finest value (relative), a monotone sequence is not called converged
 
 
 @dataclass
@@ -136,7 +138,10 @@ def _figure_energy(loaded, out_dir):
         for ax, key in zip(axes, ("viscous_work", "plastic_work", "residual")):
             share = [case.summary["energy"][key] / case.summary["energy"]["initial"] for case in cases]
             ax.semilogx(dx_mm, share, "o-", color=f"C{k}", label=setup.name)
+    ticks = sorted({float(v) * 1e3 for setup, _ in loaded for v in setup.resolutions})
     for ax, title in zip(axes, ("artificial viscosity's work", "plastic work", "energy residual")):
+        ax.set_xticks(ticks, [f"{d:g}" for d in ticks])
+        ax.minorticks_off()
         ax.set_title(f"{title} / initial energy", fontsize=9)
         ax.set_xlabel("particle spacing dx (mm)", fontsize=8)
         ax.invert_xaxis()
@@ -163,9 +168,13 @@ def _summary_lines(setup, cases, table):
             continue
         scale = max(abs(values[-1]), 1e-300)
         relative = result.error_estimate / scale
-        if result.note == "monotone":
+        if result.note == "monotone" and result.order >= MIN_ORDER and relative <= MAX_EXTRAPOLATION:
             verdict = (f"converges at order {result.order:.2f} to {result.extrapolated:.4g} "
                        f"(± {result.error_estimate:.2g}, {100 * relative:.1f} % of the finest value)")
+        elif result.note == "monotone":
+            verdict = (f"**not converged**: monotone but at order {result.order:.2f}, and the extrapolation "
+                       f"{result.extrapolated:.4g} lies {100 * relative:.0f} % from the finest value "
+                       f"({values[-1]:.4g}); it changed by {result.last_change:+.3g} from {next_finest:g} to {finest:g} mm")
         else:
             verdict = (f"{result.note}; it changed by {result.last_change:+.3g} ({100 * relative:.1f} %) "
                        f"from {next_finest:g} to {finest:g} mm")
@@ -173,6 +182,27 @@ def _summary_lines(setup, cases, table):
     intact = all(all(case.summary["intact"].values()) for case in cases)
     lines.append(f"- every body stayed in one piece in every case: {'yes' if intact else 'NO (see the table below)'}.")
     return lines + [""]
+
+
+def _headlines(loaded):
+    """One line per setup: did every body hold together, and how far apart are the two finest CORs."""
+    lines = []
+    for setup, cases in loaded:
+        if not cases:
+            lines.append(f"- `{setup.name}`: not run yet.")
+            continue
+        broken = [f"{body} at {case.dx * 1e3:g} mm ({1e3 * t:.1f} ms)" for case in cases
+                  for body, t in case.summary["broken_at"].items() if t is not None]
+        text = f"- `{setup.name}`: " + (f"**broken: {', '.join(broken)}**" if broken else "every body intact")
+        by_dx = {case.dx: case.summary.get("coefficient_of_restitution") for case in cases}
+        if 0.005 in by_dx and 0.0025 in by_dx:
+            fine, finer = by_dx[0.005], by_dx[0.0025]
+            if fine is not None and finer is not None:
+                text += f"; COR {fine:.4f} at 5 mm and {finer:.4f} at 2.5 mm differ by {abs(fine - finer):.4f}"
+            else:
+                text += f"; COR at 5 mm {_fmt(fine)}, at 2.5 mm {_fmt(finer)} (none: the projectile did not rebound)"
+        lines.append(text + f" ({len(cases)} of {len(setup.resolutions)} resolutions run).")
+    return lines
 
 
 def write_report(runs, out_dir):
@@ -184,6 +214,7 @@ def write_report(runs, out_dir):
              "p = log2((f3 − f2)/(f2 − f1)), f∞ = f1 + (f1 − f2)/(2^p − 1), error estimate |f∞ − f1|. Where the",
              "changes are not monotone there is no order, and the error estimate is the last change |f1 − f2|.", ""]
     loaded = [(setup, load_setup(runs, setup)) for setup in SETUPS]
+    lines += ["## Headlines", "", *_headlines(loaded), ""]
     for setup, cases in loaded:
         lines += [f"## {setup.title} (`{setup.name}`)", ""]
         if not cases:

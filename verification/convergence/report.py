@@ -50,7 +50,8 @@ def measures(summary):
     initial = energy["initial"]
     plastic = _plastic_body(summary)
     values = {
-        "coefficient of restitution": summary.get("coefficient_of_restitution"),
+        # a projectile that went on through the wall has no restitution to speak of
+        "coefficient of restitution": summary.get("coefficient_of_restitution") if summary.get("rebounded") else None,
         "turn-back time (ms)": None if summary.get("turn_back_time") is None else 1e3 * summary["turn_back_time"],
         "wall peak deflection (mm)": 1e3 * summary["measures"]["wall"]["peak_displacement"],
         "viscous work / initial energy": energy["viscous_work"] / initial,
@@ -194,7 +195,8 @@ def _headlines(loaded):
         broken = [f"{body} at {case.dx * 1e3:g} mm ({1e3 * t:.1f} ms)" for case in cases
                   for body, t in case.summary["broken_at"].items() if t is not None]
         text = f"- `{setup.name}`: " + (f"**broken: {', '.join(broken)}**" if broken else "every body intact")
-        by_dx = {case.dx: case.summary.get("coefficient_of_restitution") for case in cases}
+        by_dx = {case.dx: case.summary.get("coefficient_of_restitution") if case.summary.get("rebounded") else None
+                 for case in cases}
         if 0.005 in by_dx and 0.0025 in by_dx:
             fine, finer = by_dx[0.005], by_dx[0.0025]
             if fine is not None and finer is not None:

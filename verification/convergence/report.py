@@ -108,11 +108,16 @@ def _figure_measures(setup, cases, table, out_dir):
     fig, axes = new_figure(columns, 4.2, 3.0, nrows=rows)
     axes = np.atleast_1d(axes).ravel()
     dx_mm = np.array([case.dx * 1e3 for case in cases])
+    broken = [not all(case.summary["intact"].values()) for case in cases]
     for ax, name in zip(axes, names):
         values, result = table[name]
         shown = [(d, v) for d, v in zip(dx_mm, values) if v is not None]
         if shown:
             ax.semilogx(*zip(*shown), "o-", color="C0", label="sphref")
+        torn = [(d, v) for d, v, b in zip(dx_mm, values, broken) if v is not None and b]
+        if torn:
+            ax.semilogx(*zip(*torn), "x", color="C3", ms=10, mew=2, label="a body broke")
+            ax.legend(fontsize=7)
         if result.order is not None and result.extrapolated is not None:
             ax.axhline(result.extrapolated, color="C3", ls="--", lw=1,
                        label=f"extrapolated (order {result.order:.2f})")
@@ -234,7 +239,8 @@ def write_report(runs, out_dir):
             if all(v == 0.0 for v in values):
                 continue  # e.g. the plastic work of an elastic run
             table[name] = (values, richardson(values))
-        header = ["measure", *[f"dx = {case.dx * 1e3:g} mm" for case in cases], "order", "extrapolated",
+        header = ["measure", *[f"dx = {case.dx * 1e3:g} mm" + ("" if all(case.summary["intact"].values()) else " (broken)")
+                               for case in cases], "order", "extrapolated",
                   "error estimate", "note"]
         rows = [[name, *[_fmt(v) for v in values], _fmt(result.order, 3), _fmt(result.extrapolated),
                  _fmt(result.error_estimate, 2), result.note] for name, (values, result) in table.items()]

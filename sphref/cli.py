@@ -6,6 +6,7 @@ check fails.
 """
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -74,12 +75,12 @@ def command_run(args):
 
 
 def command_scenes(args):
+    if args.show:  # only the TOML, so that `sphref scenes --show NAME > my.toml` is a runnable scene
+        print(builtin_scene_text(args.show), end="")
+        return 0
     for name in BUILTIN_SCENES:
         print(f"{name:20s} {load_scene(name).description}")
-    print("\nShow one in full with `sphref scenes --show NAME`; copy it to a .toml file to make your own.")
-    if args.show:
-        print()
-        print(builtin_scene_text(args.show))
+    print("\nShow one in full with `sphref scenes --show NAME > my.toml`; edit it and `sphref run my.toml`.")
     return 0
 
 
@@ -162,6 +163,9 @@ def main(argv=None):
     except SceneError as error:
         print(f"sphref: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader went away (`sphref scenes | head`): nothing more to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so the exit-time flush cannot fail
+        return 0
 
 
 if __name__ == "__main__":

@@ -55,11 +55,23 @@ def test_scenes_lists_both_builtin_scenes(in_tmp):
     assert names == ["plastic-projectile", "plastic-wall"]
 
 
-def test_scenes_show_prints_the_scene_toml(in_tmp, capsys):
-    assert cli.main(["scenes", "--show", "plastic-wall"]) == 0
-    out = capsys.readouterr().out
-    toml_text = out[out.index('name = "plastic-wall"'):]
-    assert tomllib.loads(toml_text) == read_raw_scene("plastic-wall")
+def test_scenes_show_prints_only_the_scene_toml_which_runs_as_it_is(in_tmp):
+    shown = sphref_process("scenes", "--show", "plastic-wall", cwd=in_tmp)
+    assert shown.returncode == 0 and shown.stderr == ""
+    assert tomllib.loads(shown.stdout) == read_raw_scene("plastic-wall")
+    (in_tmp / "my.toml").write_text(shown.stdout)
+    done = sphref_process("run", "my.toml", *TINY, "--out", str(in_tmp / "mine"), "--quiet", cwd=in_tmp)
+    assert done.returncode == 0, done.stderr
+
+
+def test_a_closed_pipe_ends_quietly(in_tmp):
+    # the reader is gone before the command writes (as `sphref scenes | head -n 0`): the write fails
+    child = subprocess.Popen([sys.executable, "-m", "sphref.cli", "scenes", "--show", "plastic-wall"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=in_tmp)
+    child.stdout.close()
+    stderr = child.stderr.read().decode()
+    assert child.wait() == 0
+    assert stderr == ""
 
 
 def test_scenes_listing_describes_each_scene(in_tmp, capsys):

@@ -32,7 +32,7 @@ BAR_LENGTH = 0.2  # L (m)
 BAR_HEIGHT = 0.02  # m: L / height = 10, a slender bar, so 1-D theory applies (lateral inertia ~ (h/L)^2)
 IMPACT_SPEED = 10.0  # v0 (m/s): peak strain v0 / (2c) ~ 0.5 %, linear
 # The contact acts from a centre distance of 2h, so the duration error is first order in h: with the
-# 2-D default h = 1.5 dx it is 5.1 % at 2.5 mm (3.4 % at 1.25 dx), and quick mode goes to 1.25 mm.
+# 2-D default h = 1.5 dx it is 5.1 % at 2.5 mm (3.4 % with h = 1.25 dx), and quick mode goes to 1.25 mm.
 BAR_RESOLUTIONS = {"quick": (0.005, 0.0025, 0.00125), "full": (0.01, 0.005, 0.0025, 0.00125, 0.000625)}
 BAR_END = 2.0  # run to BAR_END * 2L/c: the bars have parted by 2L/c in theory
 SCENE_SETTINGS = {"quick": {"resolution": 0.02}, "full": {"resolution": 0.01}}

@@ -114,6 +114,10 @@ def _figure_measures(setup, cases, table, out_dir):
         shown = [(d, v) for d, v in zip(dx_mm, values) if v is not None]
         if shown:
             ax.semilogx(*zip(*shown), "o-", color="C0", label="sphref")
+        else:
+            ax.set_xscale("log")
+            ax.text(0.5, 0.5, "no value at any resolution\n(e.g. no rebound: no COR)", transform=ax.transAxes,
+                    ha="center", va="center", fontsize=8, color="0.4")
         torn = [(d, v) for d, v, b in zip(dx_mm, values, broken) if v is not None and b]
         if torn:
             ax.semilogx(*zip(*torn), "x", color="C3", ms=10, mew=2, label="a body broke")

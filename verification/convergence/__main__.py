@@ -15,7 +15,7 @@ from verification.convergence.report import write_report
 from verification.convergence.studies import BY_NAME, SETUPS
 
 HERE = Path(__file__).parent
-RUNS = HERE / "runs"  # case directories with snapshots: large, not committed
+RUNS = HERE / "results"  # case directories: summaries and histories committed, snapshots ignored
 
 
 def main(argv=None):

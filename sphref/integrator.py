@@ -120,12 +120,13 @@ def _total_lagrangian_rates(p, x, v, rho, sigma, settings):
     reference = settings.reference
     members = reference.members
     F = reference.gradient(x)
-    L = reference.gradient(v) @ np.linalg.inv(F)
+    F_inverse = np.linalg.inv(F)
+    L = reference.gradient(v) @ F_inverse
     pairs = reference.current_pairs(x)
     v_ab = equations.pair_velocity(pairs, v)
     Pi = equations.artificial_viscosity(pairs, v_ab, rho, p.c0, p.h, settings.alpha, settings.beta)
     viscous_term = Pi * pairs.gradW_ab
-    force = total_lagrangian.stress_force(reference, total_lagrangian.first_piola_kirchhoff(sigma, F))
+    force = total_lagrangian.stress_force(reference, total_lagrangian.first_piola_kirchhoff(sigma, F, F_inverse))
     hourglass, hourglass_pair_force = total_lagrangian.hourglass_force(reference, F, pairs)
     dvdt = (force + hourglass) / p.m[:, None] + pairs.sum_over_pairs(-p.m[pairs.j] * viscous_term,
                                                                       p.m[pairs.i] * viscous_term)

@@ -204,6 +204,8 @@ def _validate_simulation(sim):
                 "hourglass_coefficient"):
         if getattr(sim, key) < 0:
             raise SceneError(f"simulation.{key} must be >= 0, got {getattr(sim, key)}")
+    if not math.isfinite(sim.hourglass_coefficient):
+        raise SceneError(f"simulation.hourglass_coefficient must be finite, got {sim.hourglass_coefficient}")
     if sim.cfl > 1.0:
         raise SceneError(f"simulation.cfl must be at most 1 for a stable explicit step, got {sim.cfl}")
     if not sim.gravity:

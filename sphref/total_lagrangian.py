@@ -125,10 +125,13 @@ class ReferenceConfiguration:
                      same_body=np.ones(len(self.i), dtype=bool), scatter=self.scatter)
 
 
-def first_piola_kirchhoff(sigma, F):
-    """P = J sigma F^-T with J = det F, (N, d, d), from the in-plane block of the Cauchy stress sigma."""
+def first_piola_kirchhoff(sigma, F, F_inverse):
+    """P = J sigma F^-T with J = det F, (N, d, d), from the in-plane block of the Cauchy stress sigma.
+
+    ``F_inverse`` is F^-1, which the caller has already formed for L = dF/dt F^-1.
+    """
     d = F.shape[1]
-    return np.linalg.det(F)[:, None, None] * sigma[:, :d, :d] @ np.linalg.inv(F).transpose(0, 2, 1)
+    return np.linalg.det(F)[:, None, None] * sigma[:, :d, :d] @ F_inverse.transpose(0, 2, 1)
 
 
 def stress_force(reference, P):

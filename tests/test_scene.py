@@ -134,6 +134,8 @@ def test_unknown_key_is_an_error_naming_the_key(overrides, named):
         (["materials.projectile.density=nan"], "materials.projectile.density"),
         (["simulation.resolution=-0.01"], "simulation.resolution"),
         (["simulation.cfl=2"], "simulation.cfl"),
+        (["simulation.hourglass_coefficient=inf"], "simulation.hourglass_coefficient"),
+        (["simulation.hourglass_coefficient=-1"], "simulation.hourglass_coefficient"),
         (["simulation.dimension=4"], "simulation.dimension"),
         (["simulation.dimension=2.0"], "simulation.dimension"),
         (["simulation.end_time=fast"], "simulation.end_time"),

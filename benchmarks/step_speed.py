@@ -32,7 +32,7 @@ def prepare(scene_name, overrides):
     scene = load_scene(scene_name, overrides)
     particles = build_particles(scene)
     settings = RateSettings.from_scene(scene.simulation, particles)
-    neighbours = NeighbourList(particles.h, particles.body, skin=scene.simulation.neighbour_skin * particles.h)
+    neighbours = NeighbourList.for_particles(particles, skin=scene.simulation.neighbour_skin * particles.h)
     cfl = scene.simulation.cfl
     for _ in range(WARM_UP_STEPS):
         improved_euler_step(particles, settings, cfl, neighbours)

@@ -71,15 +71,16 @@ def count_pieces(x, support_radius):
     return int(connected_components(graph, directed=False)[0])
 
 
-def plastic_strain_exceeded(eps_p, m, fraction):
-    """The plastic strain that ``fraction`` of a body's mass (its undeformed area) reaches or exceeds.
+def exceeded_by_mass_fraction(values, m, fraction):
+    """The value of a per-particle field (e.g. the plastic strain) that ``fraction`` of a body's mass
+    (its undeformed area) reaches or exceeds.
 
-    A quantile of the strain distribution: unlike the maximum, a one-particle extreme, it is an
+    A quantile of the field's distribution: unlike the maximum, a one-particle extreme, it is an
     integral over a fixed share of the body and so has a limit as the particles are refined.
     """
-    order = np.argsort(eps_p)[::-1]
+    order = np.argsort(values)[::-1]
     share = np.cumsum(m[order]) / m.sum()
-    return float(eps_p[order][np.searchsorted(share, fraction * (1 - 1e-12))])
+    return float(values[order][np.searchsorted(share, fraction * (1 - 1e-12))])
 
 
 def mean_plastic_strain(eps_p, m):

@@ -72,6 +72,9 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours):
     ``neighbours`` is a :class:`sphref.neighbours.NeighbourList` for these particles.
     """
     p = particles
+    if settings.reference is not None and neighbours.total_lagrangian is None:
+        raise ValueError("the neighbour list keeps the pairs inside total-Lagrangian bodies, which would count "
+                         "them twice: build it with NeighbourList.for_particles")
     pairs = neighbours.pairs(x)
     v_ab = equations.pair_velocity(pairs, v)
     P = equations.pressure(rho, p.rho0, p.c0)  # Eq. (10)

@@ -118,6 +118,11 @@ class NeighbourList:
         self._reference = None
         self.builds = 0
 
+    @classmethod
+    def for_particles(cls, particles, skin):
+        """The list for a particle set, leaving out the pairs inside its total-Lagrangian bodies."""
+        return cls(particles.h, particles.body, skin, total_lagrangian=particles.total_lagrangian)
+
     def _needs_rebuild(self, x):
         if self._reference is None or self._reference.shape != x.shape or self.skin == 0:
             return True

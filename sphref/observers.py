@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from sphref import diagnostics, io
 from sphref.kernel import SUPPORT_RADIUS_IN_H
+from sphref.plasticity import von_mises_stress
 
 WORK_TERMS = ("plastic_work", "viscous_work", "artificial_stress_work", "hourglass_work")
 
@@ -255,8 +256,11 @@ class Measures(Observer):
 
     Per body: the plastically dissipated energy; the plastic strain reached or exceeded by 1 % and
     by 5 % of the body's mass; the mass-weighted mean plastic strain; the peak displacement of any of
-    its particles from where it started (for the wall, its peak deflection). Fixed particles hold
-    the boundary condition and are left out.
+    its particles from where it started (for the wall, its peak deflection); and the peak von Mises
+    stress each particle has carried, as its maximum and as the value exceeded by 1 % and 5 % of the
+    mass. In an elastic run the last are the yield stresses at which the body would first yield
+    anywhere, and over 1 % or 5 % of its area. Fixed particles hold the boundary condition and are
+    left out.
     """
 
     def __init__(self, particles):
@@ -265,10 +269,12 @@ class Measures(Observer):
         self.free = {name: particles.body_mask(name) & ~particles.fixed for name in self.names}
         self.dissipated = dict.fromkeys(self.names, 0.0)
         self.peak_displacement = dict.fromkeys(self.names, 0.0)
+        self.peak_von_mises = np.zeros(particles.n)
 
     def after_step(self, run):
         p = run.particles
         displacement = np.sqrt(np.einsum("nk,nk->n", p.x - self.x0, p.x - self.x0))
+        np.maximum(self.peak_von_mises, von_mises_stress(p.S), out=self.peak_von_mises)
         for name, free in self.free.items():
             self.dissipated[name] += float(run.record.plastic_dissipation[free].sum())
             self.peak_displacement[name] = max(self.peak_displacement[name], float(displacement[free].max(initial=0.0)))
@@ -277,13 +283,16 @@ class Measures(Observer):
         p = run.particles
         measures = {}
         for name, free in self.free.items():
-            eps_p, m = p.eps_p[free], p.m[free]
+            eps_p, peak_stress, m = p.eps_p[free], self.peak_von_mises[free], p.m[free]
             measures[name] = {
                 "plastic_dissipation": self.dissipated[name],
-                "plastic_strain_exceeded_by_1_percent": diagnostics.plastic_strain_exceeded(eps_p, m, 0.01),
-                "plastic_strain_exceeded_by_5_percent": diagnostics.plastic_strain_exceeded(eps_p, m, 0.05),
+                "plastic_strain_exceeded_by_1_percent": diagnostics.exceeded_by_mass_fraction(eps_p, m, 0.01),
+                "plastic_strain_exceeded_by_5_percent": diagnostics.exceeded_by_mass_fraction(eps_p, m, 0.05),
                 "mean_plastic_strain": diagnostics.mean_plastic_strain(eps_p, m),
                 "peak_displacement": self.peak_displacement[name],
+                "peak_von_mises_stress": float(peak_stress.max(initial=0.0)),
+                "peak_von_mises_stress_exceeded_by_1_percent": diagnostics.exceeded_by_mass_fraction(peak_stress, m, 0.01),
+                "peak_von_mises_stress_exceeded_by_5_percent": diagnostics.exceeded_by_mass_fraction(peak_stress, m, 0.05),
             }
         max_strain = {name: diagnostics.max_plastic_strain(p, p.body_mask(name)) for name in self.names}
         return {"max_plastic_strain": {"overall": float(p.eps_p.max(initial=0.0))} | max_strain,

@@ -46,7 +46,7 @@ def run(scene, out_dir=None, progress=False):
     sim = scene.simulation
     p = build_particles(scene)
     settings = RateSettings.from_scene(sim, p)
-    neighbours = NeighbourList(p.h, p.body, skin=sim.neighbour_skin * p.h, total_lagrangian=p.total_lagrangian)
+    neighbours = NeighbourList.for_particles(p, skin=sim.neighbour_skin * p.h)
     if out_dir is not None:
         out_dir = Path(out_dir)
         (out_dir / "snapshots").mkdir(parents=True, exist_ok=True)

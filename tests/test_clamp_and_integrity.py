@@ -5,6 +5,7 @@ import pytest
 
 from sphref import diagnostics, observers
 from sphref.particles import build_particles
+from sphref.plasticity import von_mises_stress
 from sphref.scene import SceneError, load_scene
 from sphref.simulation import run
 
@@ -104,12 +105,12 @@ def test_a_body_cut_in_two_is_reported_broken_and_the_others_intact():
 def test_plastic_strain_exceeded_is_a_mass_quantile():
     eps_p = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9])
     m = np.ones(10)
-    assert diagnostics.plastic_strain_exceeded(eps_p, m, 0.1) == 0.9  # the top tenth of the mass
-    assert diagnostics.plastic_strain_exceeded(eps_p, m, 0.3) == 0.7
-    assert diagnostics.plastic_strain_exceeded(eps_p, m, 0.01) == 0.9
+    assert diagnostics.exceeded_by_mass_fraction(eps_p, m, 0.1) == 0.9  # the top tenth of the mass
+    assert diagnostics.exceeded_by_mass_fraction(eps_p, m, 0.3) == 0.7
+    assert diagnostics.exceeded_by_mass_fraction(eps_p, m, 0.01) == 0.9
     heavy = m.copy()
     heavy[3] = 8.0  # 8 of 17 units of mass sit at 0.3
-    assert diagnostics.plastic_strain_exceeded(eps_p, heavy, 0.5) == 0.3
+    assert diagnostics.exceeded_by_mass_fraction(eps_p, heavy, 0.5) == 0.3
     assert diagnostics.mean_plastic_strain(eps_p, heavy) == pytest.approx((4.5 - 0.3 + 8 * 0.3) / 17)
 
 
@@ -130,6 +131,18 @@ def test_measures_of_a_coarse_plastic_run(coarse_plastic_run):
             <= s["max_plastic_strain"]["projectile"])
     # the wall bows under the impact: its peak deflection is many particle spacings
     assert wall["peak_displacement"] > 0.05
+
+
+def test_peak_von_mises_stress_is_a_running_maximum(coarse_plastic_run):
+    s, p = coarse_plastic_run.summary, coarse_plastic_run.particles
+    projectile, wall = s["measures"]["projectile"], s["measures"]["wall"]
+    # the projectile yielded without hardening: the radial return caps its stress at Y = 1e6 Pa
+    assert projectile["peak_von_mises_stress"] == pytest.approx(1e6, rel=1e-9)
+    # the elastic wall carries far more, and its peak over the run exceeds what it carries at the end
+    final = von_mises_stress(p.S[p.body_mask("wall") & ~p.fixed]).max()
+    assert wall["peak_von_mises_stress"] > 1.5 * final > 1e6
+    assert (wall["peak_von_mises_stress"] >= wall["peak_von_mises_stress_exceeded_by_1_percent"]
+            >= wall["peak_von_mises_stress_exceeded_by_5_percent"] > 0)
     # the projectile turns back after it first touches the wall and before it leaves it
     assert s["first_contact_time"] < s["turn_back_time"] <= s["last_contact_time"]
     history = coarse_plastic_run.history

@@ -91,8 +91,11 @@ def test_time_step_of_the_initial_scene():
     scene = load_scene("plastic-projectile", COARSE)
     p = build_particles(scene)
     settings = RateSettings.from_scene(scene.simulation, p)
-    rates = evaluate_rates(p, p.x, p.v, p.rho, p.S, settings, NeighbourList(p.h, p.body, skin=0.0))
-    assert np.all(rates.dvdt == 0.0)  # bodies apart and at rest stress: no force, so no force condition
+    rates = evaluate_rates(p, p.x, p.v, p.rho, p.S, settings, NeighbourList.for_particles(p, skin=0.0))
+    # bodies apart and at rest stress: no force (the total-Lagrangian wall's to round-off), so no force condition
+    assert np.abs(rates.dvdt).max() < 1e-6
+    with pytest.raises(ValueError, match="total-Lagrangian bodies"):
+        evaluate_rates(p, p.x, p.v, p.rho, p.S, settings, NeighbourList(p.h, p.body, skin=0.0))
     # dt = C h / max(c_L + |v|): the wall's c_L = sqrt((K + 4G/3)/rho0) = 1416.91 m/s at rest beats the
     # projectile's 1248.47 + 100 m/s
     c_L_wall = math.sqrt((1.22e10 + 4 * 2.67e9 / 3) / 7850)
@@ -168,7 +171,7 @@ def test_coarse_run_energy_ledger(bounce):
     for work in ("viscous_work", "plastic_work"):
         assert np.all(h[work] >= 0.0) and np.all(np.diff(h[work]) >= 0.0)
     assert h["plastic_work"][-1] > 0.0
-    rebuilt = E0 + h["artificial_stress_work"] - h["kinetic"] - h["elastic"] - h["plastic_work"] - h["viscous_work"]
+    rebuilt = E0 + h["artificial_stress_work"] + h["hourglass_work"] - h["kinetic"] - h["elastic"] - h["plastic_work"] - h["viscous_work"]
     np.testing.assert_allclose(h["residual"], rebuilt, rtol=0, atol=1e-9 * E0)
     # measured: residual -2.9 % of the initial energy at separation (viscous work 49 %, plastic 6 %)
     assert abs(energy["residual_fraction"]) < 0.05

@@ -1,7 +1,8 @@
 """The evidence for the artificial stress default (docs/modelling.md, decision 6).
 
-In the plastic-projectile scene the elastic wall is stretched into a membrane. Without the Gray et
-al. (2001) artificial stress it breaks where the projectile strikes it (SPH's tensile instability) and
+In the plastic-projectile scene the elastic wall is stretched into a membrane. With the paper's
+updated-Lagrangian wall (the scene's default wall is total-Lagrangian, which has no tensile
+instability: decision 15) and without the Gray et al. (2001) artificial stress, it breaks where the projectile strikes it (SPH's tensile instability) and
 the projectile goes on through; with it, the wall stays in one piece and throws the projectile back.
 Checked at 10 mm resolution, to 9 ms: without it the wall breaks at 5.1 ms (at 20 mm, with h = 1.5 dx,
 it does not break at all, so the coarse lattice cannot show the difference).
@@ -15,7 +16,7 @@ from sphref.simulation import run
 
 @pytest.fixture(scope="module", params=[False, True], ids=["without", "with"])
 def impact(request):
-    scene = load_scene("plastic-projectile", ["simulation.end_time=0.009",
+    scene = load_scene("plastic-projectile", ["simulation.end_time=0.009", 'bodies.wall.formulation="updated-lagrangian"',
                                               f"simulation.artificial_stress={str(request.param).lower()}"])
     return request.param, run(scene)
 

@@ -66,6 +66,13 @@ def measures(summary):
             f"plastic strain exceeded by 5 % of the {plastic}": m["plastic_strain_exceeded_by_5_percent"],
             f"mean plastic strain, {plastic}": m["mean_plastic_strain"],
         }
+    elif "peak_von_mises_stress" in summary["measures"]["wall"]:
+        # in an elastic run, the yield stress below which the wall would yield somewhere, or over 1 % of it
+        m = summary["measures"]["wall"]
+        values |= {
+            "wall peak von Mises stress (MPa), maximum": 1e-6 * m["peak_von_mises_stress"],
+            "wall peak von Mises stress (MPa) exceeded by 1 % of it": 1e-6 * m["peak_von_mises_stress_exceeded_by_1_percent"],
+        }
     return values
 
 

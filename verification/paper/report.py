@@ -361,24 +361,30 @@ def compute_times(runs):
 def write_report(runs, here):
     runs, here = Path(runs), Path(here)
     made = figures(runs, here / "figures")
+    previous = json.loads((here / "claims_previous.json").read_text(encoding="utf-8"))
     lines = [
         "# Reproduction of Cleary (2009) with sphref",
         "",
         "Regenerate with `python -m verification.paper` (resumes finished cases; `--report-only` redraws).",
-        "All runs: 10 mm resolution unless marked 5 mm, h = 1.3 dx, ρ₀ = 7850 kg/m³, artificial stress on,",
-        "α = 1, β = 2; the projectile studies stop 1 ms after the projectile leaves contact (at most 20 ms),",
-        "the wall studies likewise (at most 40 ms).",
+        "All runs: 10 mm resolution unless marked 5 mm, h = 1.5 dx, ρ₀ = 7850 kg/m³, artificial stress on,",
+        "α = 1, β = 2, the wall clamped by regions one kernel support deep beyond its 1.0 m span, the",
+        "elastic wall of the projectile studies total-Lagrangian (docs/modelling.md, decisions 5, 11, 15);",
+        "the projectile studies stop 1 ms after the projectile leaves contact (at most 20 ms), the wall",
+        "studies likewise (at most 40 ms).",
         "",
-        "The runs were made before a change of summation order in the pair scatter (same day). Such",
-        "round-off-level changes move results through the impact's chaotic sensitivity: the plastic-projectile",
-        "scene went from COR 0.528 and max ε_p 1.657 to 0.525 and 1.698. Compare with sphref at that level.",
+        "Round-off-level changes (a different summation order) move these results through the impact's",
+        "chaotic sensitivity by about ±0.003 in a COR and ±2.5 % in a maximum plastic strain: compare",
+        "with sphref at that level.",
         "",
         "## Claims",
         "",
-        "| claim | paper | sphref | why they differ |",
-        "|---|---|---|---|",
+        f"The column *before* holds sphref's values before the convergence work ({previous['settings']}; "
+        "from `claims_previous.json`).",
+        "",
+        "| claim | paper | sphref | before | why they differ |",
+        "|---|---|---|---|---|",
     ]
-    lines += [f"| {c} | {p} | {m} | {e} |" for c, p, m, e in claims(runs)]
+    lines += [f"| {c} | {p} | {m} | {previous['claims'].get(c, '—')} | {e} |" for c, p, m, e in claims(runs)]
     lines += ["", "## Investigations of the differences", ""] + investigation_tables(runs) + [INVESTIGATION_TEXT]
     lines += ["", "## Compute time", "",
               "Run time of each case as its summary.json records it, summed per study. The cases ran two at a",

@@ -1,11 +1,12 @@
 """The ``sphref`` command: ``run``, ``scenes``, ``sweep`` and ``verify``.
 
 Exit status: 0 on success, 2 for bad input (with a one-line error naming the problem), 3 when a run
-stops because a non-finite value appeared (its files up to then are kept), 1 when a verification
-check fails.
+stops because a non-finite value appeared or a health check stopped it (its files up to then are
+kept), 1 when a verification check fails.
 """
 
 import argparse
+import json
 import os
 import sys
 from pathlib import Path
@@ -24,12 +25,11 @@ def _print_summary(summary, out_dir):
           f"({summary['us_per_particle_step']:.2f} us per particle-step)")
     if "projectile" in summary:
         cor = summary["coefficient_of_restitution"]
-        if summary["separated"]:
-            direction = "" if summary["rebounded"] else "; it did NOT rebound: it went on through"
+        if cor is not None:
             print(f"  coefficient of restitution  {cor:.3f}  (projectile left contact at "
-                  f"{summary['last_contact_time'] * 1e3:.2f} ms{direction})")
+                  f"{summary['last_contact_time'] * 1e3:.2f} ms)")
         else:
-            print("  coefficient of restitution  none: the projectile has not separated")
+            print(f"  coefficient of restitution  none: {summary['no_restitution_because']}")
     strains = ", ".join(f"{k} {v:.3f}" for k, v in summary["max_plastic_strain"].items() if k != "overall")
     print(f"  maximum plastic strain      {strains}")
     energy = summary["energy"]
@@ -37,16 +37,8 @@ def _print_summary(summary, out_dir):
           f"(viscous work {100 * energy['viscous_work'] / energy['initial']:.1f} %, "
           f"plastic work {100 * energy['plastic_work'] / energy['initial']:.1f} %)")
     print(f"  wrote {out_dir}/: scene.toml history.csv summary.json snapshots/ frames.png plastic_strain.png")
-    _warn_if_broken(summary)
-
-
-def _warn_if_broken(summary):
-    """One warning line per body that came apart: sphref has no fracture model, so that is numerical."""
-    for body, intact in summary.get("intact", {}).items():
-        if not intact:
-            print(f"sphref: warning: body '{body}' came apart into {summary['pieces'][body]} pieces "
-                  f"(first seen at t = {summary['broken_at'][body] * 1e3:.2f} ms); sphref has no fracture "
-                  "model, so this is numerical fracture and the results above are not to be trusted", file=sys.stderr)
+    for warning in summary["warnings"]:  # from the health checks (sphref/health.py)
+        print(f"sphref: warning: {warning}", file=sys.stderr)
 
 
 def command_run(args):
@@ -68,6 +60,8 @@ def command_run(args):
     plot.plot_snapshots(snapshots, scene.simulation.resolution, out_dir / "frames.png", title=scene.name)
     plot.plot_plastic_strain_history(history, body_names, out_dir / "plastic_strain.png", title=scene.name)
     if failure:
+        for warning in json.loads((out_dir / "summary.json").read_text())["warnings"]:
+            print(f"sphref: warning: {warning}", file=sys.stderr)
         print(f"sphref: run stopped: {failure}; files written up to then are in {out_dir}/", file=sys.stderr)
         return EXIT_RUN_FAILED
     _print_summary(summary, out_dir)

@@ -12,6 +12,7 @@ is finite and that bodies hold together, timing, is an observer with the same fi
 - ``summary(run)``: a dict merged into summary.json.
 """
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -207,12 +208,23 @@ class Contact(Observer):
     def summary(self, run):
         separated = self._separated(run)
         v_final = self._velocity(run)
+        speed = math.hypot(*self.v_initial)  # free of overflow, unlike v @ v
+        rebounded = bool(speed > 0 and v_final @ (self.v_initial / speed) < 0)  # False: it went on through the wall
+        if not speed > 0:
+            no_cor = "the projectile had no initial speed"
+        elif not separated:
+            no_cor = "the projectile has not separated"
+        elif not rebounded:
+            no_cor = "the projectile did not rebound: it went on through"
+        else:
+            no_cor = None
         return {
             "projectile": self.sim.projectile,
             "separated": bool(separated),
-            "rebounded": bool(v_final @ self.v_initial < 0),  # False: it went on through the wall
+            "rebounded": rebounded,
             "coefficient_of_restitution":
-                diagnostics.coefficient_of_restitution(self.v_initial, v_final) if separated else None,
+                None if no_cor else diagnostics.coefficient_of_restitution(self.v_initial, v_final),
+            "no_restitution_because": no_cor,
             "projectile_velocity_initial": self.v_initial.tolist(),
             "projectile_velocity_final": v_final.tolist(),
             "first_contact_time": self.first_contact,

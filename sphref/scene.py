@@ -54,6 +54,7 @@ class SceneError(ValueError):
 
 FIXED_ROW_SIDES = ("bottom", "top", "left", "right")
 FORMULATIONS = ("updated-lagrangian", "total-lagrangian")
+HEALTH_ACTIONS = ("warn", "stop")
 
 DEFAULT_H_OVER_DX = {2: 1.5, 3: 1.3}
 """In 2-D, h = 1.5 dx puts the nearest lattice neighbours (q = dx/h = 2/3) at the cubic spline's
@@ -85,6 +86,13 @@ class SimulationSettings:
     separation_hold: float = 1e-3  # time out of contact that counts as "for good" (s)
     neighbour_skin: float = 0.1  # Verlet-list skin in units of h; 0 searches afresh at every evaluation
     hourglass_coefficient: float = 1.0  # Ganzenmüller (2015) alpha, total-Lagrangian bodies only (README)
+    # health checks (sphref/health.py; limits from docs/modelling.md, decision 16)
+    health_action: str = "warn"  # "warn" or "stop" on the energy, density-ratio, speed and broken-body checks
+    health_energy_residual: float = 0.1  # |energy residual| limit, fraction of the initial energy
+    health_density_ratio: float = 2.0  # density limit r: rho must stay within [rho0 / r, r rho0]
+    health_speed_ratio: float = 5.0  # speed limit, multiple of the fastest particle at t = 0
+    health_dt_ratio: float = 1e-3  # the run stops when dt falls below this fraction of the first dt
+    health_max_steps: float = 1e7  # ... or when the rest of the run would take more steps than this
 
 
 @dataclass
@@ -206,6 +214,15 @@ def _validate_simulation(sim):
             raise SceneError(f"simulation.{key} must be >= 0, got {getattr(sim, key)}")
     if not math.isfinite(sim.hourglass_coefficient):
         raise SceneError(f"simulation.hourglass_coefficient must be finite, got {sim.hourglass_coefficient}")
+    if sim.health_action not in HEALTH_ACTIONS:
+        raise SceneError(f"simulation.health_action '{sim.health_action}' is not one of {', '.join(HEALTH_ACTIONS)}")
+    for key, lowest in (("health_energy_residual", 0.0), ("health_density_ratio", 1.0), ("health_speed_ratio", 1.0),
+                        ("health_dt_ratio", 0.0), ("health_max_steps", 1.0)):
+        value = getattr(sim, key)
+        if math.isnan(value) or not value > lowest:
+            raise SceneError(f"simulation.{key} must be greater than {lowest:g}, got {value!r}")
+    if sim.health_dt_ratio >= 1.0:
+        raise SceneError(f"simulation.health_dt_ratio must be below 1, got {sim.health_dt_ratio!r}")
     if sim.cfl > 1.0:
         raise SceneError(f"simulation.cfl must be at most 1 for a stable explicit step, got {sim.cfl}")
     if not sim.gravity:

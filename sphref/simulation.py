@@ -9,13 +9,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sphref import io, observers
+from sphref.health import Health, RunUnstable
 from sphref.integrator import RateSettings, improved_euler_step
 from sphref.neighbours import NeighbourList
 from sphref.particles import build_particles
 
 
 class SimulationError(RuntimeError):
-    """The run could not continue: a NaN or infinity appeared in the state."""
+    """The run could not continue: a NaN or infinity appeared in the state, or a health check
+    (:mod:`sphref.health`) stopped it."""
 
 
 @dataclass
@@ -40,8 +42,8 @@ def run(scene, out_dir=None, progress=False):
     Raises
     ------
     SimulationError
-        When a non-finite value appears; the files written up to then are kept, and summary.json
-        records the failure.
+        When a non-finite value appears (status "failed") or a health check stops the run (status
+        "unstable"); the files written up to then are kept, and summary.json records why.
     """
     sim = scene.simulation
     p = build_particles(scene)
@@ -53,8 +55,9 @@ def run(scene, out_dir=None, progress=False):
 
     contact = observers.Contact(p, sim) if sim.projectile else None
     history = observers.History(p, out_dir, sim.output_interval, contact)
+    integrity = observers.Integrity(p, sim.snapshot_interval)
     watching = [observers.FiniteState(), *([contact] if contact else []), history,
-                observers.Snapshots(out_dir, sim.snapshot_interval), observers.Integrity(p, sim.snapshot_interval),
+                observers.Snapshots(out_dir, sim.snapshot_interval), integrity, Health(p, sim, history, integrity),
                 observers.Measures(p), observers.StepStatistics(), observers.ProgressBar(sim.end_time, progress)]
 
     state = observers.RunState(scene=scene, particles=p)
@@ -67,16 +70,17 @@ def run(scene, out_dir=None, progress=False):
                 observer.after_step(state)
     except observers.RunFailed as failure:
         state.error = str(failure)
+        status = "unstable" if isinstance(failure, RunUnstable) else "failed"
+    else:
+        status = "completed"
     finally:
         for observer in watching:
             observer.finish(state)
 
-    summary = {"scene": scene.name, "status": "failed" if state.error else "completed", "error": state.error,
-               "time": state.t}
+    summary = {"scene": scene.name, "status": status, "error": state.error, "time": state.t}
     for observer in watching:
         summary |= observer.summary(state)
-    if state.error:
-        summary = _finite(summary)
+    summary = _finite(summary)  # an overflowed energy, say, must not make summary.json invalid JSON
     if out_dir is not None:
         io.write_json(out_dir / "summary.json", summary)
     if state.error:
@@ -85,7 +89,7 @@ def run(scene, out_dir=None, progress=False):
 
 
 def _finite(value):
-    """Replace non-finite floats with None so that a failed run's summary is still valid JSON."""
+    """Replace non-finite floats with None so that summary.json is always valid JSON."""
     if isinstance(value, dict):
         return {k: _finite(v) for k, v in value.items()}
     if isinstance(value, list):

@@ -264,20 +264,20 @@ def test_nan_run_exits_3_and_keeps_its_files(in_tmp, capsys, monkeypatch):
     assert (out / "frames.png").read_bytes()[:8] == PNG_MAGIC
 
 
-def test_a_broken_body_gets_a_one_line_warning(in_tmp, capsys, monkeypatch):
+def test_each_health_warning_gets_one_line(in_tmp, capsys, monkeypatch):
     real_run = cli.run
 
-    def run_that_breaks_the_wall(scene, **kwargs):
+    def run_with_warnings(scene, **kwargs):
         result = real_run(scene, **kwargs)
-        result.summary |= {"intact": {"wall": False, "projectile": True}, "pieces": {"wall": 3, "projectile": 1},
-                           "broken_at": {"wall": 4.8e-4, "projectile": None}}
+        result.summary["warnings"] = ["body 'wall' came apart into 3 pieces (first seen at t = 0.00048 s)",
+                                      "energy residual -12 % of the initial energy"]
         return result
 
-    monkeypatch.setattr(cli, "run", run_that_breaks_the_wall)
+    monkeypatch.setattr(cli, "run", run_with_warnings)
     assert cli.main(["run", "plastic-projectile", *TINY, "--out", str(in_tmp / "broken"), "--quiet"]) == 0
     warnings = capsys.readouterr().err.strip().splitlines()
-    assert len(warnings) == 1
-    assert "body 'wall' came apart into 3 pieces" in warnings[0] and "t = 0.48 ms" in warnings[0]
+    assert warnings == ["sphref: warning: body 'wall' came apart into 3 pieces (first seen at t = 0.00048 s)",
+                        "sphref: warning: energy residual -12 % of the initial energy"]
     monkeypatch.setattr(cli, "run", real_run)
     assert cli.main(["run", "plastic-projectile", *TINY, "--out", str(in_tmp / "whole"), "--quiet"]) == 0
     assert capsys.readouterr().err == ""

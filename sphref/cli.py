@@ -2,16 +2,20 @@
 
 Exit status: 0 on success, 2 for bad input (with a one-line error naming the problem), 3 when a run
 stops because a non-finite value appeared or a health check stopped it (its files up to then are
-kept), 1 when a verification check fails.
+kept), 128 + the signal's number (130 for SIGINT, 143 for SIGTERM) when a run is interrupted (its
+files up to then are kept, summary status "interrupted"), 1 when a verification check fails.
 """
 
 import argparse
 import json
 import os
+import shutil
+import signal
 import sys
 from pathlib import Path
 
 from sphref import io, plot
+from sphref.particles import build_particles
 from sphref.scene import BUILTIN_SCENES, SceneError, builtin_scene_text, load_scene
 from sphref.simulation import SimulationError, run
 
@@ -33,37 +37,75 @@ def _print_summary(summary, out_dir):
     strains = ", ".join(f"{k} {v:.3f}" for k, v in summary["max_plastic_strain"].items() if k != "overall")
     print(f"  maximum plastic strain      {strains}")
     energy = summary["energy"]
-    print(f"  energy residual             {100 * energy['residual_fraction']:+.2f} % of the initial energy "
-          f"(viscous work {100 * energy['viscous_work'] / energy['initial']:.1f} %, "
-          f"plastic work {100 * energy['plastic_work'] / energy['initial']:.1f} %)")
+    if energy["residual_fraction"] is None:  # nothing moved or was stressed at the start
+        print(f"  energy residual             {energy['residual']:+.3g} J/m (the initial energy is zero)")
+    else:
+        print(f"  energy residual             {100 * energy['residual_fraction']:+.2f} % of the initial energy "
+              f"(viscous work {100 * energy['viscous_work'] / energy['initial']:.1f} %, "
+              f"plastic work {100 * energy['plastic_work'] / energy['initial']:.1f} %)")
     print(f"  wrote {out_dir}/: scene.toml history.csv summary.json snapshots/ frames.png plastic_strain.png")
-    for warning in summary["warnings"]:  # from the health checks (sphref/health.py)
-        print(f"sphref: warning: {warning}", file=sys.stderr)
+
+
+class OutputError(Exception):
+    """The output directory cannot be used: it would destroy another run, or it cannot be written."""
+
+
+def _scratch_directory(out_dir, overwrite):
+    """A fresh directory beside ``out_dir`` for the new run; refuse to touch an existing run."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise OutputError(f"--out '{out_dir}' is a file, not a directory")
+    if out_dir.is_dir() and any(out_dir.iterdir()) and not overwrite:
+        raise OutputError(f"'{out_dir}' already holds files: pass --overwrite to replace them when the new run "
+                          "ends, or choose another --out")
+    scratch = out_dir.with_name(out_dir.name + ".running")
+    try:
+        shutil.rmtree(scratch, ignore_errors=True)  # left by a run that was killed
+        (scratch / "snapshots").mkdir(parents=True)
+    except OSError as error:
+        raise OutputError(f"cannot write to '{out_dir}': {error.strerror}") from None
+    return scratch
+
+
+def _install(scratch, out_dir):
+    """Put the finished (or stopped) run in place of whatever ``out_dir`` held, by renames."""
+    if out_dir.exists():
+        old = out_dir.with_name(out_dir.name + ".old")
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(out_dir, old)
+        os.replace(scratch, out_dir)
+        shutil.rmtree(old)
+    else:
+        os.replace(scratch, out_dir)
 
 
 def command_run(args):
     scene = load_scene(args.scene, args.set)
+    build_particles(scene)  # overlapping or coincident bodies are refused before any file is written
     out_dir = Path(args.out or Path("runs") / scene.name)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for old in io.list_snapshots(out_dir / "snapshots"):
-        old.unlink()  # snapshots of an earlier run in this directory would mix with this run's
-    io.write_atomic(out_dir / "scene.toml", scene.to_toml())
+    scratch = _scratch_directory(out_dir, args.overwrite)
+    io.write_atomic(scratch / "scene.toml", scene.to_toml())
     failure = None
     try:
-        result = run(scene, out_dir=out_dir, progress=not args.quiet)
+        result = run(scene, out_dir=scratch, progress=not args.quiet, interruptible=True)
         history, summary = result.history, result.summary
     except SimulationError as error:
         failure = error
-        history = io.read_history(out_dir / "history.csv")
-    snapshots = [io.read_snapshot(p) for p in io.list_snapshots(out_dir / "snapshots")]
+        history = io.read_history(scratch / "history.csv")
+        summary = json.loads((scratch / "summary.json").read_text())
+    snapshots = [io.read_snapshot(p) for p in io.list_snapshots(scratch / "snapshots")]
     body_names = [str(n) for n in snapshots[0]["body_names"]]
-    plot.plot_snapshots(snapshots, scene.simulation.resolution, out_dir / "frames.png", title=scene.name)
-    plot.plot_plastic_strain_history(history, body_names, out_dir / "plastic_strain.png", title=scene.name)
+    plot.plot_snapshots(snapshots, scene.simulation.resolution, scratch / "frames.png", title=scene.name)
+    plot.plot_plastic_strain_history(history, body_names, scratch / "plastic_strain.png", title=scene.name)
+    _install(scratch, out_dir)
+    for warning in summary["warnings"]:  # from the health checks (sphref/health.py)
+        print(f"sphref: warning: {warning}", file=sys.stderr)
     if failure:
-        for warning in json.loads((out_dir / "summary.json").read_text())["warnings"]:
-            print(f"sphref: warning: {warning}", file=sys.stderr)
         print(f"sphref: run stopped: {failure}; files written up to then are in {out_dir}/", file=sys.stderr)
         return EXIT_RUN_FAILED
+    if summary["status"] == "interrupted":
+        print(f"sphref: interrupted by {summary['interrupted_by']} at t = {summary['time'] * 1e3:.3f} ms; "
+              f"files written up to then are in {out_dir}/", file=sys.stderr)
+        return 128 + signal.Signals[summary["interrupted_by"]].value
     _print_summary(summary, out_dir)
     return 0
 
@@ -125,6 +167,8 @@ def build_parser():
                             help="override a scene value, e.g. materials.projectile.yield_stress=5e6")
     run_parser.add_argument("--out", help="output directory (default runs/SCENE_NAME)")
     run_parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    run_parser.add_argument("--overwrite", action="store_true",
+                            help="replace the run in --out once the new one ends (without it, an existing run is refused)")
     run_parser.set_defaults(handler=command_run)
 
     scenes_parser = commands.add_parser("scenes", help="list the built-in scenes")
@@ -154,7 +198,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except SceneError as error:
+    except (SceneError, OutputError) as error:
         print(f"sphref: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (`sphref scenes | head`): nothing more to say

@@ -7,11 +7,13 @@ never leaves a half-written file and never destroys one already written.
 import csv
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
 
 SNAPSHOT_FIELDS = ("x", "v", "rho", "S", "eps_p", "sigma_y", "body", "fixed")
+SNAPSHOT_NAME = re.compile(r"snapshot_\d{5}\.npz")
 
 
 def write_atomic(path, text):
@@ -19,6 +21,14 @@ def write_atomic(path, text):
     path = Path(path)
     temporary = path.with_name(path.name + ".tmp")
     temporary.write_text(text)
+    os.replace(temporary, path)
+
+
+def save_figure(fig, path):
+    """Save a matplotlib figure as PNG atomically."""
+    path = Path(path)
+    temporary = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(temporary, dpi=120)
     os.replace(temporary, path)
 
 
@@ -46,7 +56,8 @@ def read_snapshot(path):
 
 
 def list_snapshots(directory):
-    return sorted(Path(directory).glob("snapshot_*.npz"))
+    """The complete snapshots in ``directory``, in order (never a temporary file a killed run left)."""
+    return sorted(path for path in Path(directory).glob("snapshot_*.npz") if SNAPSHOT_NAME.fullmatch(path.name))
 
 
 class HistoryWriter:

@@ -13,6 +13,7 @@ is finite and that bodies hold together, timing, is an observer with the same fi
 """
 
 import math
+import signal
 import time
 from dataclasses import dataclass, field
 
@@ -88,6 +89,32 @@ class Periodic(Observer):
 
     def after_step(self, run):
         self._act_if_due(run)
+
+
+class Interruption(Observer):
+    """Ends the run cleanly, before the next step, when SIGINT or SIGTERM arrives (then restores the
+    handlers that were there before)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.received = None  # the signal's name, once one has arrived
+
+    def _handle(self, number, frame):
+        self.received = signal.Signals(number).name
+
+    def start(self, run):
+        self.previous = {number: signal.signal(number, self._handle) for number in self.SIGNALS}
+
+    def stop_requested(self, run):
+        return self.received is not None
+
+    def finish(self, run):
+        for number, handler in self.previous.items():
+            signal.signal(number, handler)
+
+    def summary(self, run):
+        return {"interrupted_by": self.received}
 
 
 class FiniteState(Observer):

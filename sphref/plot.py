@@ -8,6 +8,8 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
+from sphref import io  # noqa: E402
+
 STRAIN_COLOURMAP = "viridis"
 
 
@@ -37,7 +39,7 @@ def _draw_strain_panels(panels, dx, path, figsize, title, sharey=False):
     fig.colorbar(collection, ax=axes, label="plastic strain $\\varepsilon^p$", shrink=0.8)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.savefig(path, dpi=120)
+    io.save_figure(fig, path)
     plt.close(fig)
 
 
@@ -69,13 +71,13 @@ def plot_plastic_strain_history(history, body_names, path, title=""):
         ax.plot(history["time"] * 1e3, history[f"max_eps_p_{name}"], label=name)
     ax.set_xlabel("time (ms)")
     ax.set_ylabel("maximum plastic strain")
-    ax.set_xlim(0, history["time"][-1] * 1e3)
+    ax.set_xlim(0, max(history["time"][-1] * 1e3, 1e-3))  # a run stopped at its first step has one row
     ax.set_ylim(bottom=0)
     ax.legend()
     ax.grid(alpha=0.3)
     if title:
         ax.set_title(title, fontsize=10)
-    fig.savefig(path, dpi=120)
+    io.save_figure(fig, path)
     plt.close(fig)
 
 
@@ -104,7 +106,7 @@ def plot_sweep_restitution(rows, param, path, title=""):
     ax.legend()
     if title:
         ax.set_title(title, fontsize=10)
-    fig.savefig(path, dpi=120)
+    io.save_figure(fig, path)
     plt.close(fig)
 
 
@@ -124,7 +126,7 @@ def plot_sweep_strain_histories(rows, histories, body, param, path, title=""):
     ax.legend(title=param.split(".")[-1], fontsize=8, ncol=2)
     if title:
         ax.set_title(title, fontsize=10)
-    fig.savefig(path, dpi=120)
+    io.save_figure(fig, path)
     plt.close(fig)
 
 

@@ -86,6 +86,7 @@ class SimulationSettings:
     separation_hold: float = 1e-3  # time out of contact that counts as "for good" (s)
     neighbour_skin: float = 0.1  # Verlet-list skin in units of h; 0 searches afresh at every evaluation
     hourglass_coefficient: float = 1.0  # Ganzenmüller (2015) alpha, total-Lagrangian bodies only (README)
+    max_particles: float = 1e6  # larger scenes are refused before anything is allocated
     # health checks (sphref/health.py; limits from docs/modelling.md, decision 16)
     health_action: str = "warn"  # "warn" or "stop" on the energy, density-ratio, speed and broken-body checks
     health_energy_residual: float = 0.1  # |energy residual| limit, fraction of the initial energy
@@ -159,8 +160,8 @@ def _check_type(value, annotation, key):
     if annotation is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SceneError(f"{key} must be a number, got {value!r}")
-        if math.isnan(value):
-            raise SceneError(f"{key} must be a number, got NaN")
+        if not math.isfinite(value):
+            raise SceneError(f"{key} must be a finite number, got {value!r}")
         return float(value)
     if annotation is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -212,12 +213,10 @@ def _validate_simulation(sim):
                 "hourglass_coefficient"):
         if getattr(sim, key) < 0:
             raise SceneError(f"simulation.{key} must be >= 0, got {getattr(sim, key)}")
-    if not math.isfinite(sim.hourglass_coefficient):
-        raise SceneError(f"simulation.hourglass_coefficient must be finite, got {sim.hourglass_coefficient}")
     if sim.health_action not in HEALTH_ACTIONS:
         raise SceneError(f"simulation.health_action '{sim.health_action}' is not one of {', '.join(HEALTH_ACTIONS)}")
-    for key, lowest in (("health_energy_residual", 0.0), ("health_density_ratio", 1.0), ("health_speed_ratio", 1.0),
-                        ("health_dt_ratio", 0.0), ("health_max_steps", 1.0)):
+    for key, lowest in (("max_particles", 0.0), ("health_energy_residual", 0.0), ("health_density_ratio", 1.0),
+                        ("health_speed_ratio", 1.0), ("health_dt_ratio", 0.0), ("health_max_steps", 1.0)):
         value = getattr(sim, key)
         if math.isnan(value) or not value > lowest:
             raise SceneError(f"simulation.{key} must be greater than {lowest:g}, got {value!r}")
@@ -284,6 +283,11 @@ def scene_from_dict(raw):
         bodies[name] = body
     if not bodies:
         raise SceneError("the scene has no [bodies]")
+    count = sum(math.prod(max(1, round(edge / sim.resolution)) for edge in body.size) for body in bodies.values())
+    if count > sim.max_particles:
+        raise SceneError(f"the scene would have about {count:.3g} particles at simulation.resolution = "
+                         f"{sim.resolution:g} m, more than simulation.max_particles = {sim.max_particles:g} "
+                         "(raise that to run it anyway)")
     if sim.projectile and sim.projectile not in bodies:
         raise SceneError(f"simulation.projectile '{sim.projectile}' is not one of [bodies]: {', '.join(bodies)}")
     name = raw.get("name", "scene")
@@ -346,9 +350,17 @@ def read_raw_scene(name_or_path):
     if name_or_path in BUILTIN_SCENES:
         text = builtin_scene_text(name_or_path)
     elif path.suffix == ".toml":
+        if path.is_dir():
+            raise SceneError(f"scene file '{name_or_path}' is a directory")
         if not path.is_file():
             raise SceneError(f"scene file '{name_or_path}' does not exist")
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as error:
+            raise SceneError(f"scene file '{name_or_path}' is not UTF-8 text (byte {error.start}): "
+                             "TOML files are UTF-8") from None
+        except OSError as error:
+            raise SceneError(f"scene file '{name_or_path}' cannot be read: {error.strerror}") from None
     else:
         builtin_scene_text(name_or_path)  # raises the unknown-scene error
     try:

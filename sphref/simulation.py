@@ -27,7 +27,7 @@ class RunResult:
     particles: object  # final Particles
 
 
-def run(scene, out_dir=None, progress=False):
+def run(scene, out_dir=None, progress=False, interruptible=False):
     """Run a scene to its end time (or until the projectile has separated, if the scene asks).
 
     Parameters
@@ -38,6 +38,9 @@ def run(scene, out_dir=None, progress=False):
         by the CLI). None keeps everything in memory.
     progress : bool
         Show a progress bar over simulated time.
+    interruptible : bool
+        End the run cleanly on SIGINT or SIGTERM (status "interrupted", the files so far kept and
+        summary.json written). Only from the main thread.
 
     Raises
     ------
@@ -56,7 +59,9 @@ def run(scene, out_dir=None, progress=False):
     contact = observers.Contact(p, sim) if sim.projectile else None
     history = observers.History(p, out_dir, sim.output_interval, contact)
     integrity = observers.Integrity(p, sim.snapshot_interval)
-    watching = [observers.FiniteState(), *([contact] if contact else []), history,
+    interruption = observers.Interruption() if interruptible else None
+    watching = [*([interruption] if interruption else []), observers.FiniteState(), *([contact] if contact else []),
+                history,
                 observers.Snapshots(out_dir, sim.snapshot_interval), integrity, Health(p, sim, history, integrity),
                 observers.Measures(p), observers.StepStatistics(), observers.ProgressBar(sim.end_time, progress)]
 
@@ -72,7 +77,7 @@ def run(scene, out_dir=None, progress=False):
         state.error = str(failure)
         status = "unstable" if isinstance(failure, RunUnstable) else "failed"
     else:
-        status = "completed"
+        status = "interrupted" if interruption and interruption.received else "completed"
     finally:
         for observer in watching:
             observer.finish(state)

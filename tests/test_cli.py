@@ -212,7 +212,7 @@ def test_a_rerun_replaces_old_snapshots(in_tmp, capsys):
     args = ["run", "plastic-projectile", *TINY, "--out", out, "--quiet"]
     assert cli.main(args + ["--set", "simulation.snapshot_interval=1e-4"]) == 0
     assert len(list((in_tmp / "again" / "snapshots").glob("*.npz"))) == 6
-    assert cli.main(args) == 0  # snapshot_interval 1e-3: only t = 0
+    assert cli.main(args + ["--overwrite"]) == 0  # snapshot_interval 1e-3: only t = 0
     assert len(list((in_tmp / "again" / "snapshots").glob("*.npz"))) == 1
 
 

@@ -1,0 +1,145 @@
+"""A run never destroys another run, bad input is refused before any file is written, and SIGINT,
+SIGTERM and SIGKILL leave either the previous complete run or a consistent new one."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sphref import cli, io
+
+TINY = ["--set", "simulation.resolution=0.02", "--set", "simulation.end_time=0.0005", "--quiet"]
+LONG = ["--set", "simulation.resolution=0.02", "--set", "simulation.end_time=1.0",
+        "--set", "simulation.snapshot_interval=2e-4", "--quiet"]
+
+
+def _files(directory):
+    return {path.relative_to(directory): path.read_bytes() for path in sorted(directory.rglob("*")) if path.is_file()}
+
+
+def _one_error_line(capsys):
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("sphref: error: "), err
+    return err[0]
+
+
+def test_an_existing_run_is_refused_and_kept(in_tmp, capsys):
+    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "old"]) == 0
+    before = _files(in_tmp / "old")
+    capsys.readouterr()
+    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "old"]) == 2
+    assert "'old' already holds files: pass --overwrite" in _one_error_line(capsys)
+    # a scene refused even with --overwrite (the bodies overlap) touches nothing either
+    overlapping = ["--set", "bodies.projectile.centre=[0.0, 0.0]", "--overwrite"]
+    assert cli.main(["run", "plastic-projectile", *TINY, *overlapping, "--out", "old"]) == 2
+    assert "overlap" in _one_error_line(capsys)
+    assert _files(in_tmp / "old") == before
+    assert sorted(p.name for p in in_tmp.iterdir()) == ["old"]  # no scratch directory left behind
+
+
+def test_overwrite_replaces_the_old_run_as_a_whole(in_tmp):
+    assert cli.main(["run", "plastic-projectile", *TINY, "--set", "simulation.snapshot_interval=1e-4",
+                     "--out", "old"]) == 0
+    assert len(io.list_snapshots(in_tmp / "old" / "snapshots")) == 6
+    assert cli.main(["run", "plastic-projectile", *TINY, "--set", "simulation.end_time=2e-4", "--out", "old",
+                     "--overwrite"]) == 0
+    assert len(io.list_snapshots(in_tmp / "old" / "snapshots")) == 1  # none of the old run's is left
+    summary = json.loads((in_tmp / "old" / "summary.json").read_text())
+    assert summary["time"] == pytest.approx(2e-4)
+    assert sorted(p.name for p in in_tmp.iterdir()) == ["old"]
+
+
+@pytest.mark.parametrize("setup, args, message", [
+    ("binary", ["run", "scene.toml"], "scene file 'scene.toml' is not UTF-8 text"),
+    ("utf16", ["run", "scene.toml"], "scene file 'scene.toml' is not UTF-8 text"),
+    ("directory", ["run", "scene.toml"], "scene file 'scene.toml' is a directory"),
+    ("file", ["run", "plastic-projectile", "--out", "afile"], "--out 'afile' is a file, not a directory"),
+    ("file", ["run", "plastic-projectile", "--out", "afile/run"], "cannot write to 'afile/run': Not a directory"),
+    (None, ["run", "plastic-projectile", "--set", "simulation.alpha=inf"], "simulation.alpha must be a finite number"),
+    (None, ["run", "plastic-projectile", "--set", "simulation.beta=-inf"], "simulation.beta must be a finite number"),
+    (None, ["run", "plastic-projectile", "--set", "simulation.artificial_stress_epsilon=inf"],
+     "simulation.artificial_stress_epsilon must be a finite number"),
+    (None, ["run", "plastic-projectile", "--set", "simulation.gravity=[0.0, inf]"],
+     r"simulation.gravity[1] must be a finite number"),
+    (None, ["run", "plastic-projectile", "--set", "bodies.projectile.spin=inf"],
+     "bodies.projectile.spin must be a finite number"),
+    (None, ["run", "plastic-projectile", "--set", "bodies.projectile.angle=-inf"],
+     "bodies.projectile.angle must be a finite number"),
+    (None, ["run", "plastic-projectile", "--set", "simulation.resolution=1e-6"],
+     "the scene would have about 6.75e+10 particles at simulation.resolution = 1e-06 m, more than "
+     "simulation.max_particles = 1e+06"),
+])
+def test_bad_input_is_one_line_and_exit_2_before_any_file_is_written(in_tmp, capsys, setup, args, message):
+    scene = in_tmp / "scene.toml"
+    if setup == "binary":
+        scene.write_bytes(b"\x00\x01\xfe\xff")
+    elif setup == "utf16":
+        scene.write_bytes('name = "x"\n'.encode("utf-16"))
+    elif setup == "directory":
+        scene.mkdir()
+    elif setup == "file":
+        (in_tmp / "afile").write_text("not a directory")
+    before = sorted(p.name for p in in_tmp.iterdir())
+    assert cli.main([*args, "--quiet"]) == 2
+    assert message in _one_error_line(capsys)
+    assert sorted(p.name for p in in_tmp.iterdir()) == before
+
+
+def test_the_snapshot_listing_skips_what_a_killed_write_left(tmp_path):
+    for name in ("snapshot_00000.npz", "snapshot_00001.tmp.npz", "snapshot_00001.npz", "snapshot_x.npz"):
+        (tmp_path / name).write_bytes(b"")
+    assert [p.name for p in io.list_snapshots(tmp_path)] == ["snapshot_00000.npz", "snapshot_00001.npz"]
+
+
+def _start(out, *extra):
+    """``sphref run`` in a child process, importing the same sphref as these tests."""
+    checkout = str(Path(cli.__file__).resolve().parents[1])
+    return subprocess.Popen([sys.executable, "-m", "sphref.cli", "run", "plastic-projectile", *LONG, "--out", out,
+                             *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": checkout})
+
+
+def _wait_for_snapshots(directory, count, process, timeout=120):
+    deadline = time.monotonic() + timeout
+    while len(io.list_snapshots(directory / "snapshots")) < count:
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, "the run wrote no snapshots"
+        time.sleep(0.05)
+
+
+@pytest.mark.parametrize("signal_number, exit_status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_sigint_and_sigterm_end_a_run_cleanly(in_tmp, signal_number, exit_status):
+    process = _start("run")
+    _wait_for_snapshots(in_tmp / "run.running", 3, process)
+    process.send_signal(signal_number)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == exit_status
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"sphref: interrupted by {signal_number.name} at t = "), err
+    summary = json.loads((in_tmp / "run" / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["interrupted_by"] == signal_number.name
+    assert 4e-4 <= summary["time"] < 1.0
+    history = io.read_history(in_tmp / "run" / "history.csv")
+    assert history["time"][-1] == pytest.approx(summary["time"])  # the history reaches the interruption
+    assert (in_tmp / "run" / "frames.png").is_file() and not (in_tmp / "run.running").exists()
+
+
+def test_sigkill_leaves_the_previous_run_whole(in_tmp):
+    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run"]) == 0
+    before = _files(in_tmp / "run")
+    process = _start("run", "--overwrite")
+    _wait_for_snapshots(in_tmp / "run.running", 2, process)
+    process.kill()
+    process.communicate(timeout=60)
+    assert _files(in_tmp / "run") == before
+    # the next run clears what the killed one left, and its snapshots load
+    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run", "--overwrite"]) == 0
+    assert not (in_tmp / "run.running").exists()
+    snapshots = [io.read_snapshot(p) for p in io.list_snapshots(in_tmp / "run" / "snapshots")]
+    assert snapshots and all(np.isfinite(s["x"]).all() for s in snapshots)

@@ -128,7 +128,15 @@ def command_sweep(args):
         raise SceneError("--values needs at least one value, e.g. --values 1e5,1e6")
     scene_name = load_scene(args.scene, args.set).name
     out_dir = Path(args.out or Path("runs") / f"sweep-{scene_name}-{args.param.split('.')[-1]}")
-    rows = run_sweep(args.scene, args.param, values, out_dir, overrides=args.set, workers=args.workers)
+    signal.signal(signal.SIGTERM, lambda number, frame: sys.exit(128 + number))  # so the workers are ended too
+    try:
+        rows = run_sweep(args.scene, args.param, values, out_dir, overrides=args.set, workers=args.workers)
+    except KeyboardInterrupt:
+        print(f"sphref: sweep interrupted; finished cases are in {out_dir}/cases/, and a rerun resumes", file=sys.stderr)
+        return 128 + signal.SIGINT
+    except SystemExit:
+        print(f"sphref: sweep terminated; finished cases are in {out_dir}/cases/, and a rerun resumes", file=sys.stderr)
+        raise
     histories = [io.read_history(Path(row["directory"]) / "history.csv") for row in rows]
     plot.plot_sweep_restitution(rows, args.param, out_dir / "restitution.png", title=scene_name)
     bodies = [key.removeprefix("max_plastic_strain_") for key in rows[0]

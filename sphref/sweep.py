@@ -12,16 +12,24 @@ picklable values.
 """
 
 import csv
+import dataclasses
 import json
+import math
+import multiprocessing
 import os
+import re
 import shutil
+import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 from sphref import io
-from sphref.scene import apply_overrides, parse_override, read_raw_scene, scene_from_dict
+from sphref.scene import SceneError, apply_overrides, parse_override, read_raw_scene, scene_from_dict
 from sphref.simulation import SimulationError, run
+
+
+FINISHED_STATUSES = ("completed", "failed", "unstable")  # a run that ended by itself, not by a signal
 
 
 @dataclass(frozen=True)
@@ -31,12 +39,17 @@ class SweepCase:
 
 
 def case_name(value):
-    """Directory name of a case: the value as written, safe for a file name."""
-    return str(value).replace("/", "_")
+    """Directory name of a case: the value as written, made safe for a file name (never a path, never
+    hidden, never ``.`` or ``..``)."""
+    name = re.sub(r"[^A-Za-z0-9_.+-]", "_", str(value))
+    return name if name and not name.startswith(".") else f"value_{name}"
 
 
 def run_case(raw_scene, assignments, directory):
-    """Run one case into ``directory`` atomically; returns the summary. Top-level so it pickles."""
+    """Run one case into ``directory`` atomically; returns the summary. Top-level so it pickles.
+
+    An earlier case in ``directory`` (one that is stale or incomplete) is kept as ``<name>.previous``.
+    """
     directory = Path(directory)
     scene = scene_from_dict(apply_overrides(raw_scene, assignments))
     scratch = directory.with_name(directory.name + ".running")
@@ -47,8 +60,27 @@ def run_case(raw_scene, assignments, directory):
         summary = run(scene, out_dir=scratch).summary
     except SimulationError:
         summary = json.loads((scratch / "summary.json").read_text())
+    if directory.exists():
+        previous = directory.with_name(directory.name + ".previous")
+        shutil.rmtree(previous, ignore_errors=True)
+        os.replace(directory, previous)
     os.replace(scratch, directory)
     return summary
+
+
+def is_finished(directory, scene):
+    """Whether ``directory`` holds a finished run of exactly ``scene``: the scene it ran (its scene.toml,
+    read with today's defaults for keys it lacks) equals ``scene`` apart from the description, its
+    summary says it ended by itself (not interrupted), and its history reaches the summary's time."""
+    try:
+        ran = scene_from_dict(tomllib.loads((directory / "scene.toml").read_text()))
+        summary = json.loads((directory / "summary.json").read_text())
+        history = io.read_history(directory / "history.csv")
+    except (OSError, ValueError, KeyError, IndexError):
+        return False
+    same = dataclasses.replace(ran, description="") == dataclasses.replace(scene, description="")
+    ended = summary.get("status") in FINISHED_STATUSES
+    return same and ended and len(history["time"]) > 0 and math.isclose(history["time"][-1], summary["time"], rel_tol=1e-9)
 
 
 def run_sweep(scene, param, values, out_dir, overrides=(), executor=None, workers=None):
@@ -58,20 +90,29 @@ def run_sweep(scene, param, values, out_dir, overrides=(), executor=None, worker
     ----------
     scene : built-in scene name or path to a TOML file.
     param : dotted key, e.g. ``materials.projectile.yield_stress``.
-    values : parameter values (numbers or strings, as on the command line).
+    values : parameter values (numbers or strings, as on the command line); values that parse to the
+        same number are one case.
     overrides : further ``KEY=VALUE`` assignments applied to every case.
     executor : a concurrent.futures.Executor; default a ProcessPoolExecutor with ``workers`` processes.
+
+    A case already in ``out_dir`` is rerun unless :func:`is_finished` (same scene, ended by itself,
+    complete history), so a changed override or a changed sphref default recomputes it.
     """
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise SceneError(f"--workers must be a whole number of at least 1, got {workers!r}")
     out_dir = Path(out_dir)
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
     raw = apply_overrides(read_raw_scene(scene), overrides)
-    cases = []
+    cases, seen = [], set()
     for value in values:
         assignment = f"{param}={value}"
         _, parsed = parse_override(assignment)
-        scene_from_dict(apply_overrides(raw, [assignment]))  # refuse a bad value before any run starts
-        cases.append((parsed, assignment, SweepCase(parsed, out_dir / "cases" / case_name(value))))
-    pending = [(assignment, case) for _, assignment, case in cases if not (case.directory / "summary.json").exists()]
+        if parsed in seen:
+            continue
+        seen.add(parsed)
+        resolved = scene_from_dict(apply_overrides(raw, [assignment]))  # a bad value is refused before any run
+        cases.append((assignment, resolved, SweepCase(parsed, out_dir / "cases" / case_name(value))))
+    pending = [(assignment, case) for assignment, resolved, case in cases if not is_finished(case.directory, resolved)]
     if pending:
         own_executor = executor is None
         executor = executor or ProcessPoolExecutor(max_workers=workers or os.cpu_count())
@@ -79,6 +120,12 @@ def run_sweep(scene, param, values, out_dir, overrides=(), executor=None, worker
             futures = [executor.submit(run_case, raw, [assignment], str(case.directory)) for assignment, case in pending]
             for future in futures:
                 future.result()
+        except BaseException:  # an error, Ctrl-C or SIGTERM (the CLI makes it SystemExit): no orphan workers
+            if own_executor:
+                executor.shutdown(wait=False, cancel_futures=True)
+                for child in multiprocessing.active_children():
+                    child.terminate()
+            raise
         finally:
             if own_executor:
                 executor.shutdown()

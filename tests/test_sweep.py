@@ -1,7 +1,12 @@
 """sphref.sweep: one case per value, any Executor, atomic cases, resume without recomputation."""
 
 import json
+import os
+import subprocess
+import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
 
@@ -69,3 +74,73 @@ def test_sweep_command_writes_table_and_figures(tmp_path, capsys):
     table = capsys.readouterr().out.splitlines()
     assert table[0].split()[:2] == ["value", "COR"]
     assert [line.split()[0] for line in table[1:3]] == ["100000", "1e+07"]
+
+
+# --------------------------------------------------------------------------------------------------
+# sweeps that cannot mix cases up
+
+
+def test_values_that_are_the_same_number_are_one_case(tmp_path):
+    executor = CountingExecutor()
+    rows = sweep.run_sweep("plastic-projectile", PARAM, ["1e5", "1e5", "100000"], tmp_path, overrides=TINY,
+                           executor=executor)
+    assert executor.submitted == [[f"{PARAM}=1e5"]] and [row["value"] for row in rows] == [1e5]
+
+
+@pytest.mark.parametrize("value, name", [(".", "value_."), ("..", "value_.."), ("a/b", "a_b"), ("../x", "value_.._x"),
+                                         ("1e5", "1e5"), ("-2.5", "-2.5")])
+def test_case_names_stay_inside_cases(value, name):
+    assert sweep.case_name(value) == name
+
+
+@pytest.mark.parametrize("workers", [0, -1])
+def test_workers_must_be_at_least_one(tmp_path, workers):
+    with pytest.raises(SceneError, match=f"--workers must be a whole number of at least 1, got {workers}"):
+        sweep.run_sweep("plastic-projectile", PARAM, ["1e5"], tmp_path, overrides=TINY, workers=workers)
+
+
+def test_a_case_is_rerun_when_its_scene_changed_or_it_did_not_end_by_itself(tmp_path):
+    sweep.run_sweep("plastic-projectile", PARAM, ["1e5", "1e6"], tmp_path, overrides=TINY, executor=CountingExecutor())
+    first = (tmp_path / "cases" / "1e5" / "summary.json").read_text()
+    # the same sweep with another override: every case is stale, recomputed, and the old kept beside it
+    changed = CountingExecutor()
+    sweep.run_sweep("plastic-projectile", PARAM, ["1e5", "1e6"], tmp_path, overrides=[*TINY, "simulation.cfl=0.2"],
+                    executor=changed)
+    assert changed.submitted == [[f"{PARAM}=1e5"], [f"{PARAM}=1e6"]]
+    assert (tmp_path / "cases" / "1e5.previous" / "summary.json").read_text() == first
+    assert "cfl = 0.2" in (tmp_path / "cases" / "1e5" / "scene.toml").read_text()
+    # an interrupted case, and one whose history stops short of its summary, are not finished
+    summary_path = tmp_path / "cases" / "1e5" / "summary.json"
+    summary_path.write_text(json.dumps(json.loads(summary_path.read_text()) | {"status": "interrupted"}))
+    history_path = tmp_path / "cases" / "1e6" / "history.csv"
+    history_path.write_text("".join(history_path.read_text().splitlines(keepends=True)[:-3]))
+    resumed = CountingExecutor()
+    sweep.run_sweep("plastic-projectile", PARAM, ["1e5", "1e6"], tmp_path, overrides=[*TINY, "simulation.cfl=0.2"],
+                    executor=resumed)
+    assert resumed.submitted == [[f"{PARAM}=1e5"], [f"{PARAM}=1e6"]]
+    again = CountingExecutor()
+    sweep.run_sweep("plastic-projectile", PARAM, ["1e5", "1e6"], tmp_path, overrides=[*TINY, "simulation.cfl=0.2"],
+                    executor=again)
+    assert again.submitted == []
+
+
+def test_sigterm_ends_a_sweep_and_its_workers(tmp_path):
+    out = tmp_path / "sweep-that-is-terminated"
+    checkout = str(Path(sweep.__file__).resolve().parents[1])
+    process = subprocess.Popen([sys.executable, "-m", "sphref.cli", "sweep", "plastic-projectile", "--param", PARAM,
+                                "--values", "1e5,1e6", "--workers", "2", "--out", str(out),
+                                "--set", "simulation.resolution=0.02", "--set", "simulation.end_time=1.0"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, "PYTHONPATH": checkout})
+    deadline = time.monotonic() + 120
+    while len(list((out / "cases").glob("*.running/snapshots/*.npz"))) < 2:  # both workers are running
+        assert process.poll() is None and time.monotonic() < deadline, process.communicate()
+        time.sleep(0.05)
+    process.terminate()
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 143
+    assert err.strip().splitlines() == [f"sphref: sweep terminated; finished cases are in {out}/cases/, and a rerun resumes"]
+    deadline = time.monotonic() + 20
+    while subprocess.run(["pgrep", "-f", str(out)], capture_output=True).returncode == 0:  # a worker still runs
+        assert time.monotonic() < deadline, "the sweep's workers outlived it"
+        time.sleep(0.1)

@@ -17,7 +17,7 @@ from pathlib import Path
 from sphref import io, plot
 from sphref.particles import build_particles
 from sphref.scene import BUILTIN_SCENES, SceneError, builtin_scene_text, load_scene
-from sphref.simulation import SimulationError, run
+from sphref.simulation import ResumeError, SimulationError, resumable, run
 
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
@@ -78,15 +78,40 @@ def _install(scratch, out_dir):
         os.replace(scratch, out_dir)
 
 
+def _resume_directory(args):
+    """The scene and a copy (hard links) of the interrupted run in ``--resume DIR`` to continue in."""
+    if args.scene or args.set or args.out or args.overwrite:
+        raise OutputError("--resume DIR continues the run in DIR with its own scene.toml: give no scene, "
+                          "--set, --out or --overwrite with it")
+    out_dir = Path(args.resume)
+    if not (out_dir / "scene.toml").is_file():
+        raise OutputError(f"'{out_dir}' holds no run (no scene.toml) to resume")
+    scene = load_scene(str(out_dir / "scene.toml"))
+    resumable(out_dir)  # refuse before copying anything
+    scratch = out_dir.with_name(out_dir.name + ".running")
+    shutil.rmtree(scratch, ignore_errors=True)
+    try:  # every file the resumed run changes it replaces by a rename, so links to the old run are safe
+        shutil.copytree(out_dir, scratch, copy_function=os.link)
+    except OSError:
+        shutil.rmtree(scratch, ignore_errors=True)
+        shutil.copytree(out_dir, scratch)
+    return scene, out_dir, scratch
+
+
 def command_run(args):
-    scene = load_scene(args.scene, args.set)
-    build_particles(scene)  # overlapping or coincident bodies are refused before any file is written
-    out_dir = Path(args.out or Path("runs") / scene.name)
-    scratch = _scratch_directory(out_dir, args.overwrite)
-    io.write_atomic(scratch / "scene.toml", scene.to_toml())
+    if args.resume:
+        scene, out_dir, scratch = _resume_directory(args)
+    else:
+        if not args.scene:
+            raise OutputError("give a scene (a built-in name or a .toml file), or --resume DIR")
+        scene = load_scene(args.scene, args.set)
+        build_particles(scene)  # overlapping or coincident bodies are refused before any file is written
+        out_dir = Path(args.out or Path("runs") / scene.name)
+        scratch = _scratch_directory(out_dir, args.overwrite)
+        io.write_atomic(scratch / "scene.toml", scene.to_toml())
     failure = None
     try:
-        result = run(scene, out_dir=scratch, progress=not args.quiet, interruptible=True)
+        result = run(scene, out_dir=scratch, progress=not args.quiet, interruptible=True, resume=bool(args.resume))
         history, summary = result.history, result.summary
     except SimulationError as error:
         failure = error
@@ -170,13 +195,15 @@ def build_parser():
     commands = parser.add_subparsers(dest="command", required=True)
 
     run_parser = commands.add_parser("run", help="run a built-in scene or a scene TOML file")
-    run_parser.add_argument("scene", help=f"built-in scene ({', '.join(BUILTIN_SCENES)}) or a .toml file")
+    run_parser.add_argument("scene", nargs="?", help=f"built-in scene ({', '.join(BUILTIN_SCENES)}) or a .toml file")
     run_parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                             help="override a scene value, e.g. materials.projectile.yield_stress=5e6")
     run_parser.add_argument("--out", help="output directory (default runs/SCENE_NAME)")
     run_parser.add_argument("--quiet", action="store_true", help="no progress bar")
     run_parser.add_argument("--overwrite", action="store_true",
                             help="replace the run in --out once the new one ends (without it, an existing run is refused)")
+    run_parser.add_argument("--resume", metavar="DIR",
+                            help="continue the interrupted run in DIR from its last snapshot, exactly")
     run_parser.set_defaults(handler=command_run)
 
     scenes_parser = commands.add_parser("scenes", help="list the built-in scenes")
@@ -206,7 +233,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except (SceneError, OutputError) as error:
+    except (SceneError, OutputError, ResumeError) as error:
         print(f"sphref: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (`sphref scenes | head`): nothing more to say

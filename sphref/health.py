@@ -119,3 +119,9 @@ class Health(Observer):
 
     def summary(self, run):
         return {"warnings": list(self.warnings)}
+
+    def state(self):
+        return {"first_dt": self.first_dt, "seen": sorted(self.seen), "warnings": self.warnings}
+
+    def restore(self, state):
+        self.first_dt, self.seen, self.warnings = state["first_dt"], set(state["seen"]), list(state["warnings"])

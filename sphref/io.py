@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 SNAPSHOT_FIELDS = ("x", "v", "rho", "S", "eps_p", "sigma_y", "body", "fixed")
+EVOLVING_FIELDS = ("x", "v", "rho", "S", "eps_p", "sigma_y")  # what a step changes
 SNAPSHOT_NAME = re.compile(r"snapshot_\d{5}\.npz")
 
 
@@ -40,13 +41,47 @@ def snapshot_path(directory, index):
     return Path(directory) / f"snapshot_{index:05d}.npz"
 
 
-def write_snapshot(path, particles, time, step):
-    """Save the particle state at ``time`` as an .npz readable with ``allow_pickle=False``."""
+def write_snapshot(path, particles, time, step, run_state=None):
+    """Save the particle state at ``time`` as an .npz readable with ``allow_pickle=False``.
+
+    ``run_state`` (optional) is what a resume needs besides the particles: nested dicts of JSON values
+    and NumPy arrays, stored as one JSON text ``run_state`` with its arrays beside it.
+    """
     path = Path(path)
     temporary = path.with_name(path.stem + ".tmp.npz")
     arrays = {name: getattr(particles, name) for name in SNAPSHOT_FIELDS}
+    if run_state is not None:
+        state_arrays = {}
+        arrays["run_state"] = np.array(json.dumps(_arrays_out(run_state, "run_state", state_arrays)))
+        arrays |= state_arrays
     np.savez(temporary, time=time, step=step, body_names=np.array(particles.body_names), **arrays)
     os.replace(temporary, path)
+
+
+def read_run_state(path):
+    """The ``run_state`` stored with a snapshot, or None if it has none."""
+    with np.load(path, allow_pickle=False) as data:
+        if "run_state" not in data.files:
+            return None
+        return _arrays_in(json.loads(str(data["run_state"])), data)
+
+
+def _arrays_out(value, key, arrays):
+    """``value`` with every array replaced by a reference to its entry in ``arrays``."""
+    if isinstance(value, dict):
+        return {k: _arrays_out(v, f"{key}.{k}", arrays) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        arrays[key] = value
+        return {"array": key}
+    return value
+
+
+def _arrays_in(value, data):
+    if isinstance(value, dict):
+        if set(value) == {"array"}:
+            return data[value["array"]]
+        return {k: _arrays_in(v, data) for k, v in value.items()}
+    return value
 
 
 def read_snapshot(path):
@@ -68,6 +103,25 @@ class HistoryWriter:
         self._file = open(path, "w", newline="")
         self._writer = csv.writer(self._file)
         self._writer.writerow(self.columns)
+
+    @classmethod
+    def resume(cls, path, columns, n_rows):
+        """Keep the first ``n_rows`` rows of an existing history.csv (rewritten atomically) and append
+        after them; returns the writer and those rows, as dicts of floats."""
+        with open(path, newline="") as handle:
+            lines = list(csv.reader(handle))
+        if lines[0] != list(columns) or len(lines) - 1 < n_rows:
+            raise ValueError(f"{path} does not hold the {n_rows} rows this run wrote before its snapshot")
+        kept = lines[: n_rows + 1]
+        temporary = Path(path).with_name(Path(path).name + ".tmp")
+        with open(temporary, "w", newline="") as handle:
+            csv.writer(handle).writerows(kept)
+        os.replace(temporary, path)
+        writer = cls.__new__(cls)
+        writer.columns = list(columns)
+        writer._file = open(path, "a", newline="")
+        writer._writer = csv.writer(writer._file)
+        return writer, [dict(zip(columns, map(float, row))) for row in kept[1:]]
 
     def write(self, row):
         self._writer.writerow([f"{row[c]:.10g}" if isinstance(row[c], float) else row[c] for c in self.columns])

@@ -123,6 +123,16 @@ class NeighbourList:
         """The list for a particle set, leaving out the pairs inside its total-Lagrangian bodies."""
         return cls(particles.h, particles.body, skin, total_lagrangian=particles.total_lagrangian)
 
+    @property
+    def reference_positions(self):
+        """The positions the list was last built at (None before the first build): with
+        :meth:`restore`, what a resumed run needs to rebuild exactly the same list."""
+        return self._reference
+
+    def restore(self, reference_positions):
+        if reference_positions is not None:
+            self._rebuild(reference_positions)
+
     def _needs_rebuild(self, x):
         if self._reference is None or self._reference.shape != x.shape or self.skin == 0:
             return True

@@ -9,7 +9,9 @@ is finite and that bodies hold together, timing, is an observer with the same fi
 - ``after_step(run)``: after each step; raising :class:`RunFailed` ends the run as failed, and the
   observers after the one that raised do not see that step;
 - ``finish(run)``: once at the end, also after a failure (``run.error`` is then set);
-- ``summary(run)``: a dict merged into summary.json.
+- ``summary(run)``: a dict merged into summary.json;
+- ``state()`` and ``restore(state)``: what the observer has gathered so far, as a dict of JSON values
+  and NumPy arrays, stored in every snapshot so that ``sphref run --resume`` continues a run exactly.
 """
 
 import math
@@ -69,6 +71,12 @@ class Observer:
     def summary(self, run):
         return {}
 
+    def state(self):
+        return {}
+
+    def restore(self, state):
+        pass
+
 
 class Periodic(Observer):
     """An observer that acts at t = 0, interval, 2 interval, ... (each at the first step at or after it)."""
@@ -89,6 +97,12 @@ class Periodic(Observer):
 
     def after_step(self, run):
         self._act_if_due(run)
+
+    def state(self):
+        return {"next": self.next}
+
+    def restore(self, state):
+        self.next = state["next"]
 
 
 class Interruption(Observer):
@@ -140,11 +154,13 @@ def history_columns(body_names):
 class History(Periodic):
     """history.csv rows at every output interval and at the end; owns the energy ledger of the summary."""
 
-    def __init__(self, particles, out_dir, interval, contact=None):
+    def __init__(self, particles, out_dir, interval, contact=None, resuming=False):
         super().__init__(interval)
         self.columns = history_columns(particles.body_names)
         self.rows = []
-        self.writer = io.HistoryWriter(out_dir / "history.csv", self.columns) if out_dir else None
+        self.path = out_dir / "history.csv" if out_dir else None
+        # a resumed run keeps the rows already written; restore() opens the file after them
+        self.writer = io.HistoryWriter(self.path, self.columns) if self.path and not resuming else None
         self.contact = contact
         self.initial_energy = diagnostics.kinetic_energy(particles) + diagnostics.elastic_energy(particles)
 
@@ -174,6 +190,14 @@ class History(Periodic):
     def history(self):
         return {c: np.array([r[c] for r in self.rows], dtype=float) for c in self.columns}
 
+    def state(self):
+        return super().state() | {"rows": len(self.rows)}
+
+    def restore(self, state):
+        super().restore(state)
+        if self.path:
+            self.writer, self.rows = io.HistoryWriter.resume(self.path, self.columns, state["rows"])
+
     def summary(self, run):
         final = self.rows[-1]
         return {"energy": {
@@ -184,17 +208,30 @@ class History(Periodic):
 
 
 class Snapshots(Periodic):
-    """An .npz snapshot of the state at every snapshot interval, from t = 0."""
+    """An .npz snapshot of the state at every snapshot interval, from t = 0, with the run's state
+    (``run_state()``: the clock, the work done and every observer's state) for a resume. It must be
+    the last observer, so that the state it stores is that after every other has seen the step."""
 
-    def __init__(self, out_dir, interval):
+    def __init__(self, out_dir, interval, run_state):
         super().__init__(interval)
         self.directory = out_dir / "snapshots" if out_dir else None
+        self.run_state = run_state
         self.count = 0
 
     def act(self, run):
-        if self.directory:
-            io.write_snapshot(io.snapshot_path(self.directory, self.count), run.particles, run.t, run.step)
         self.count += 1
+        if self.directory:
+            io.write_snapshot(io.snapshot_path(self.directory, self.count - 1), run.particles, run.t, run.step,
+                              run_state=self.run_state())
+
+    def state(self):
+        return super().state() | {"count": self.count}
+
+    def restore(self, state):
+        super().restore(state)
+        self.count = state["count"]
+        for path in io.list_snapshots(self.directory)[self.count:]:
+            path.unlink()  # written after the snapshot the run resumes from
 
 
 class Contact(Observer):
@@ -211,6 +248,12 @@ class Contact(Observer):
         self.v_initial = diagnostics.centre_of_mass_velocity(particles, self.mask)
         self.in_contact = False
         self.first_contact = self.last_contact = self.turned_back = None
+
+    def state(self):
+        return {key: getattr(self, key) for key in ("in_contact", "first_contact", "last_contact", "turned_back")}
+
+    def restore(self, state):
+        self.__dict__.update(state)
 
     def _velocity(self, run):
         return diagnostics.centre_of_mass_velocity(run.particles, self.mask)
@@ -273,6 +316,13 @@ class Integrity(Periodic):
         self.pieces = {name: 1 for name in particles.body_names}
         self.broken_at = {name: None for name in particles.body_names}
 
+    def state(self):
+        return super().state() | {"pieces": self.pieces, "broken_at": self.broken_at}
+
+    def restore(self, state):
+        super().restore(state)
+        self.pieces, self.broken_at = state["pieces"], state["broken_at"]
+
     def act(self, run):
         p = run.particles
         for name in p.body_names:
@@ -310,6 +360,14 @@ class Measures(Observer):
         self.peak_displacement = dict.fromkeys(self.names, 0.0)
         self.peak_von_mises = np.zeros(particles.n)
 
+    def state(self):
+        return {"dissipated": self.dissipated, "peak_displacement": self.peak_displacement,
+                "peak_von_mises": self.peak_von_mises}
+
+    def restore(self, state):
+        self.dissipated, self.peak_displacement = state["dissipated"], state["peak_displacement"]
+        self.peak_von_mises = state["peak_von_mises"].copy()
+
     def after_step(self, run):
         p = run.particles
         displacement = np.sqrt(np.einsum("nk,nk->n", p.x - self.x0, p.x - self.x0))
@@ -343,15 +401,24 @@ class StepStatistics(Observer):
 
     def __init__(self):
         self.dt_min, self.dt_max = np.inf, 0.0
+        self.earlier_wall_time = 0.0  # of the run this one resumes
+        self.started = time.perf_counter()
 
     def start(self, run):
         self.started = time.perf_counter()
+
+    def state(self):
+        return {"dt_min": self.dt_min, "dt_max": self.dt_max,
+                "wall_time": self.earlier_wall_time + time.perf_counter() - self.started}
+
+    def restore(self, state):
+        self.dt_min, self.dt_max, self.earlier_wall_time = state["dt_min"], state["dt_max"], state["wall_time"]
 
     def after_step(self, run):
         self.dt_min, self.dt_max = min(self.dt_min, run.record.dt), max(self.dt_max, run.record.dt)
 
     def finish(self, run):
-        self.wall_time = time.perf_counter() - self.started
+        self.wall_time = self.earlier_wall_time + time.perf_counter() - self.started
 
     def summary(self, run):
         return {
@@ -370,6 +437,9 @@ class ProgressBar(Observer):
     def __init__(self, end_time, enabled):
         self.bar = tqdm(total=round(end_time * 1e3, 6), unit="ms", disable=not enabled, mininterval=1.0,
                         bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} ms simulated [{elapsed}<{remaining}]")
+
+    def start(self, run):
+        self.bar.update(run.t * 1e3)  # a resumed run starts part of the way
 
     def after_step(self, run):
         self.bar.update(run.record.dt * 1e3)

@@ -4,6 +4,7 @@ Everything a run records or checks is an observer (:mod:`sphref.observers`) with
 summary.json; the loop itself only steps.
 """
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,6 +14,10 @@ from sphref.health import Health, RunUnstable
 from sphref.integrator import RateSettings, improved_euler_step
 from sphref.neighbours import NeighbourList
 from sphref.particles import build_particles
+
+
+class ResumeError(ValueError):
+    """A run directory that cannot be resumed: it has ended by itself, or has no resumable snapshot."""
 
 
 class SimulationError(RuntimeError):
@@ -27,7 +32,7 @@ class RunResult:
     particles: object  # final Particles
 
 
-def run(scene, out_dir=None, progress=False, interruptible=False):
+def run(scene, out_dir=None, progress=False, interruptible=False, resume=False):
     """Run a scene to its end time (or until the projectile has separated, if the scene asks).
 
     Parameters
@@ -41,6 +46,9 @@ def run(scene, out_dir=None, progress=False, interruptible=False):
     interruptible : bool
         End the run cleanly on SIGINT or SIGTERM (status "interrupted", the files so far kept and
         summary.json written). Only from the main thread.
+    resume : bool
+        Continue the run in ``out_dir`` from its last snapshot, exactly as if it had not stopped:
+        the snapshots after it are removed and history.csv is cut back to it (see :func:`resumable`).
 
     Raises
     ------
@@ -57,15 +65,22 @@ def run(scene, out_dir=None, progress=False, interruptible=False):
         (out_dir / "snapshots").mkdir(parents=True, exist_ok=True)
 
     contact = observers.Contact(p, sim) if sim.projectile else None
-    history = observers.History(p, out_dir, sim.output_interval, contact)
+    history = observers.History(p, out_dir, sim.output_interval, contact, resuming=resume)
     integrity = observers.Integrity(p, sim.snapshot_interval)
     interruption = observers.Interruption() if interruptible else None
-    watching = [*([interruption] if interruption else []), observers.FiniteState(), *([contact] if contact else []),
-                history,
-                observers.Snapshots(out_dir, sim.snapshot_interval), integrity, Health(p, sim, history, integrity),
-                observers.Measures(p), observers.StepStatistics(), observers.ProgressBar(sim.end_time, progress)]
-
     state = observers.RunState(scene=scene, particles=p)
+
+    def run_state():
+        return {"t": state.t, "step": state.step, "work": dict(state.work),
+                "neighbour_reference": neighbours.reference_positions,
+                "observers": {type(o).__name__: o.state() for o in watching}}
+
+    watching = [*([interruption] if interruption else []), observers.FiniteState(), *([contact] if contact else []),
+                history, integrity, Health(p, sim, history, integrity), observers.Measures(p),
+                observers.StepStatistics(), observers.ProgressBar(sim.end_time, progress),
+                observers.Snapshots(out_dir, sim.snapshot_interval, run_state)]  # last: it stores the others' state
+    if resume:
+        _restore(resumable(out_dir), state, neighbours, watching)
     for observer in watching:
         observer.start(state)
     try:
@@ -91,6 +106,35 @@ def run(scene, out_dir=None, progress=False, interruptible=False):
     if state.error:
         raise SimulationError(state.error)
     return RunResult(summary=summary, history=history.history(), particles=p)
+
+
+def resumable(out_dir):
+    """The last snapshot of the run in ``out_dir`` that a resume can start from; raises
+    :class:`ResumeError` if there is none or the run has ended by itself."""
+    summary_path = Path(out_dir) / "summary.json"
+    if summary_path.exists():
+        status = json.loads(summary_path.read_text()).get("status")
+        if status != "interrupted":
+            raise ResumeError(f"'{out_dir}' holds a run that ended by itself (status {status}): nothing to resume")
+    snapshots = [path for path in io.list_snapshots(Path(out_dir) / "snapshots") if io.read_run_state(path)]
+    if not snapshots:
+        raise ResumeError(f"'{out_dir}' has no snapshot to resume from")
+    return snapshots[-1]
+
+
+def _restore(snapshot_path, state, neighbours, watching):
+    """Put the particles, the clock, the work, the neighbour list and every observer back as they were
+    when ``snapshot_path`` was written."""
+    saved, run_state = io.read_snapshot(snapshot_path), io.read_run_state(snapshot_path)
+    p = state.particles
+    for name in io.EVOLVING_FIELDS:
+        getattr(p, name)[...] = saved[name]
+    state.t, state.step, state.work = run_state["t"], run_state["step"], dict(run_state["work"])
+    neighbours.restore(run_state["neighbour_reference"])
+    stored = run_state["observers"]
+    for observer in watching:
+        if type(observer).__name__ in stored:  # the interruption handler, say, may not have been there
+            observer.restore(stored[type(observer).__name__])
 
 
 def _finite(value):

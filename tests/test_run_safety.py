@@ -143,3 +143,69 @@ def test_sigkill_leaves_the_previous_run_whole(in_tmp):
     assert not (in_tmp / "run.running").exists()
     snapshots = [io.read_snapshot(p) for p in io.list_snapshots(in_tmp / "run" / "snapshots")]
     assert snapshots and all(np.isfinite(s["x"]).all() for s in snapshots)
+
+
+def test_an_interrupted_run_resumes_bit_for_bit(in_tmp, capsys):
+    scene = ["--set", "simulation.resolution=0.02", "--set", "simulation.end_time=0.004",
+             "--set", "materials.projectile.yield_stress=1e5",
+             "--set", "simulation.snapshot_interval=2e-4", "--quiet"]
+    assert cli.main(["run", "plastic-projectile", *scene, "--out", "whole"]) == 0
+    checkout = str(Path(cli.__file__).resolve().parents[1])
+    process = subprocess.Popen([sys.executable, "-m", "sphref.cli", "run", "plastic-projectile", *scene, "--out",
+                                "cut"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, "PYTHONPATH": checkout})
+    _wait_for_snapshots(in_tmp / "cut.running", 16, process)  # past the wall's peak deflection and first yield
+    process.send_signal(signal.SIGINT)
+    process.communicate(timeout=120)
+    assert process.returncode == 130
+    cut = json.loads((in_tmp / "cut" / "summary.json").read_text())
+    assert cut["status"] == "interrupted" and cut["time"] < 0.004
+    capsys.readouterr()
+    assert cli.main(["run", "--resume", "cut", "--quiet"]) == 0
+    whole, resumed = (json.loads((in_tmp / name / "summary.json").read_text()) for name in ("whole", "cut"))
+    timing = {"wall_time_s", "us_per_particle_step"}
+    assert {k: v for k, v in resumed.items() if k not in timing} == {k: v for k, v in whole.items() if k not in timing}
+    assert (in_tmp / "cut" / "history.csv").read_text() == (in_tmp / "whole" / "history.csv").read_text()
+    snapshots = [io.list_snapshots(in_tmp / name / "snapshots") for name in ("whole", "cut")]
+    assert len(snapshots[0]) == len(snapshots[1]) == 21
+    for a, b in zip(*snapshots):
+        first, second = io.read_snapshot(a), io.read_snapshot(b)
+        for field in io.SNAPSHOT_FIELDS:
+            np.testing.assert_array_equal(first[field], second[field])
+    # a run that has ended by itself is not resumed again
+    assert cli.main(["run", "--resume", "cut", "--quiet"]) == 2
+    assert "holds a run that ended by itself (status completed): nothing to resume" in _one_error_line(capsys)
+
+
+def test_every_observer_state_survives_a_snapshot(tmp_path):
+    # a coarse run gives each observer a state worth keeping; a fresh observer restored from the
+    # snapshot's run_state must hold the same
+    from sphref import observers
+    from sphref.health import Health
+    from sphref.particles import build_particles
+    from sphref.scene import load_scene
+    from sphref.simulation import run
+
+    scene = load_scene("plastic-projectile", ["simulation.resolution=0.02", "simulation.end_time=0.003",
+                                              "materials.projectile.yield_stress=1e5"])
+    run(scene, out_dir=tmp_path)
+    last = io.list_snapshots(tmp_path / "snapshots")[-1]
+    stored = io.read_run_state(last)
+    p = build_particles(scene)
+    history = observers.History(p, tmp_path, 1e-4, resuming=True)
+    integrity = observers.Integrity(p, 1e-3)
+    fresh = [observers.Contact(p, scene.simulation), history, integrity, Health(p, scene.simulation, history, integrity),
+             observers.Measures(p), observers.StepStatistics(), observers.Snapshots(tmp_path, 1e-3, dict)]
+    for observer in fresh:
+        saved = stored["observers"][type(observer).__name__]
+        assert saved, type(observer).__name__  # each has something to keep
+        observer.restore(saved)
+        restored = observer.state()
+        for key, value in saved.items():
+            if key == "wall_time":
+                continue  # the clock runs on
+            if isinstance(value, np.ndarray):
+                np.testing.assert_array_equal(restored[key], value)
+                assert value.any()
+            else:
+                assert restored[key] == value, (type(observer).__name__, key)

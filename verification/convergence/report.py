@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from sphref import io
-from verification.convergence.studies import SETUPS
+from verification.convergence.studies import SETUPS, STOPPED_BY_HAND
 from verification.record import markdown_table, new_figure, save_figure
 
 REFINEMENT = 2.0  # each resolution halves dx
@@ -243,6 +243,8 @@ def write_report(runs, out_dir):
         missing = [value for value in setup.resolutions if float(value) not in [case.dx for case in cases]]
         if missing:
             lines += [f"Still to run: dx = {', '.join(missing)} m.", ""]
+            lines += [f"dx = {value} m was {STOPPED_BY_HAND[setup.name, value]}" for value in missing
+                      if (setup.name, value) in STOPPED_BY_HAND] + [""]
         per_case = [measures(case.summary) for case in cases]
         names = list(dict.fromkeys(name for values in per_case for name in values))
         table = {}

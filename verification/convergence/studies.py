@@ -46,3 +46,14 @@ SETUPS = [
 ]
 
 BY_NAME = {setup.name: setup for setup in SETUPS}
+
+# What was seen of a case that was stopped by hand before it ended, from its partial history and
+# snapshots (not committed), so that the report says why the case is missing.
+STOPPED_BY_HAND = {
+    ("plastic-wall", "0.0025"): "stopped by hand at t = 21 ms after 95 min (2 cores shared): the wall tore "
+                                "into 3 pieces between 7 and 8 ms (maximum plastic strain 3.75: it necked "
+                                "across its whole thickness 11 mm inside each clamp), and the projectile went "
+                                "on through at 20 m/s, out of contact from 8 ms on; the run would have gone on "
+                                "to its 40 ms end time.",
+}
+

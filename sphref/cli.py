@@ -9,16 +9,21 @@ files up to then are kept, summary status "interrupted"), 1 when a verification 
 import argparse
 import json
 import os
+import re
 import shutil
 import signal
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from sphref import io, plot
+from sphref.integrator import RateSettings
 from sphref.particles import build_particles
 from sphref.scene import BUILTIN_SCENES, SceneError, builtin_scene_text, load_scene
 from sphref.simulation import ResumeError, SimulationError, resumable, run
 
+CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")  # all that str.splitlines breaks at
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
 
@@ -44,6 +49,12 @@ def _print_summary(summary, out_dir):
               f"(viscous work {100 * energy['viscous_work'] / energy['initial']:.1f} %, "
               f"plastic work {100 * energy['plastic_work'] / energy['initial']:.1f} %)")
     print(f"  wrote {out_dir}/: scene.toml history.csv summary.json snapshots/ frames.png plastic_strain.png")
+
+
+def say(message):
+    """One line on stderr, prefixed "sphref: ": control characters (a newline in a key name, say)
+    are shown escaped, so the line stays one line."""
+    print("sphref: " + CONTROL_CHARACTERS.sub(lambda match: repr(match.group())[1:-1], message), file=sys.stderr)
 
 
 class OutputError(Exception):
@@ -105,7 +116,8 @@ def command_run(args):
         if not args.scene:
             raise OutputError("give a scene (a built-in name or a .toml file), or --resume DIR")
         scene = load_scene(args.scene, args.set)
-        build_particles(scene)  # overlapping or coincident bodies are refused before any file is written
+        # overlapping bodies, a degenerate total-Lagrangian body: refused before any file is written
+        RateSettings.from_scene(scene.simulation, build_particles(scene))
         out_dir = Path(args.out or Path("runs") / scene.name)
         scratch = _scratch_directory(out_dir, args.overwrite)
         io.write_atomic(scratch / "scene.toml", scene.to_toml())
@@ -123,13 +135,13 @@ def command_run(args):
     plot.plot_plastic_strain_history(history, body_names, scratch / "plastic_strain.png", title=scene.name)
     _install(scratch, out_dir)
     for warning in summary["warnings"]:  # from the health checks (sphref/health.py)
-        print(f"sphref: warning: {warning}", file=sys.stderr)
+        say(f"warning: {warning}")
     if failure:
-        print(f"sphref: run stopped: {failure}; files written up to then are in {out_dir}/", file=sys.stderr)
+        say(f"run stopped: {failure}; files written up to then are in {out_dir}/")
         return EXIT_RUN_FAILED
     if summary["status"] == "interrupted":
-        print(f"sphref: interrupted by {summary['interrupted_by']} at t = {summary['time'] * 1e3:.3f} ms; "
-              f"files written up to then are in {out_dir}/", file=sys.stderr)
+        say(f"interrupted by {summary['interrupted_by']} at t = {summary['time'] * 1e3:.3f} ms; "
+            f"files written up to then are in {out_dir}/")
         return 128 + signal.Signals[summary["interrupted_by"]].value
     _print_summary(summary, out_dir)
     return 0
@@ -157,10 +169,10 @@ def command_sweep(args):
     try:
         rows = run_sweep(args.scene, args.param, values, out_dir, overrides=args.set, workers=args.workers)
     except KeyboardInterrupt:
-        print(f"sphref: sweep interrupted; finished cases are in {out_dir}/cases/, and a rerun resumes", file=sys.stderr)
+        say(f"sweep interrupted; finished cases are in {out_dir}/cases/, and a rerun resumes")
         return 128 + signal.SIGINT
     except SystemExit:
-        print(f"sphref: sweep terminated; finished cases are in {out_dir}/cases/, and a rerun resumes", file=sys.stderr)
+        say(f"sweep terminated; finished cases are in {out_dir}/cases/, and a rerun resumes")
         raise
     histories = [io.read_history(Path(row["directory"]) / "history.csv") for row in rows]
     plot.plot_sweep_restitution(rows, args.param, out_dir / "restitution.png", title=scene_name)
@@ -232,9 +244,10 @@ def build_parser():
 def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
-        return args.handler(args)
+        with np.errstate(all="ignore"):  # an overflow on the way to a NaN: the health checks say it in one line
+            return args.handler(args)
     except (SceneError, OutputError, ResumeError) as error:
-        print(f"sphref: error: {error}", file=sys.stderr)
+        say(f"error: {error}")
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (`sphref scenes | head`): nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so the exit-time flush cannot fail

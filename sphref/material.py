@@ -37,11 +37,20 @@ class Material:
         for name in ("density", "bulk_modulus", "shear_modulus"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise MaterialError(f"{name} must be a positive finite number, got {value!r}")
+                note = self._implied_poisson_ratio_note() if name != "density" else ""
+                raise MaterialError(f"{name} must be a positive finite number, got {value!r}{note}")
         if self.yield_stress is not None and not self.yield_stress > 0:  # also rejects NaN
             raise MaterialError(f"yield_stress must be positive, got {self.yield_stress!r}")
         if not (math.isfinite(self.hardening_modulus) and self.hardening_modulus >= 0):
             raise MaterialError(f"hardening_modulus must be >= 0, got {self.hardening_modulus!r}")
+
+    def _implied_poisson_ratio_note(self):
+        """For impossible moduli, the Poisson ratio they would imply (Eq. 11), to say why in the error."""
+        K, G = self.bulk_modulus, self.shear_modulus
+        if not all(isinstance(m, (int, float)) and math.isfinite(m) for m in (K, G)) or 3 * K + G == 0:
+            return ""
+        return (f" (K and G would give a Poisson ratio of {(3 * K - 2 * G) / (2 * (3 * K + G)):.3g}, "
+                "outside the physical range -1 to 0.5)")
 
     @property
     def is_plastic(self):

@@ -15,6 +15,7 @@ is finite and that bodies hold together, timing, is an observer with the same fi
 """
 
 import math
+import os
 import signal
 import time
 from dataclasses import dataclass, field
@@ -107,12 +108,14 @@ class Periodic(Observer):
 
 class Interruption(Observer):
     """Ends the run cleanly, before the next step, when SIGINT or SIGTERM arrives (then restores the
-    handlers that were there before)."""
+    handlers that were there before), or, given ``parent_pid``, when that process is no longer this
+    one's parent (a sweep worker whose sweep was killed outright)."""
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-    def __init__(self):
+    def __init__(self, parent_pid=None):
         self.received = None  # the signal's name, once one has arrived
+        self.parent_pid = parent_pid
 
     def _handle(self, number, frame):
         self.received = signal.Signals(number).name
@@ -121,6 +124,8 @@ class Interruption(Observer):
         self.previous = {number: signal.signal(number, self._handle) for number in self.SIGNALS}
 
     def stop_requested(self, run):
+        if self.parent_pid is not None and os.getppid() != self.parent_pid:
+            self.received = "parent process gone"
         return self.received is not None
 
     def finish(self, run):

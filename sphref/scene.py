@@ -206,6 +206,10 @@ def _validate_simulation(sim):
         raise SceneError(f"simulation.dimension must be 2 or 3, got {sim.dimension}")
     if sim.h_over_dx is None:
         sim.h_over_dx = DEFAULT_H_OVER_DX[sim.dimension]
+    if not 0.5 < sim.h_over_dx <= 4.0:  # below: no neighbours within 2h; above: thousands of pairs per particle
+        raise SceneError(f"simulation.h_over_dx must be above 0.5 and at most 4, got {sim.h_over_dx!r}")
+    if not sim.resolution >= 1e-9:
+        raise SceneError(f"simulation.resolution must be at least 1e-9 m (a continuum), got {sim.resolution!r}")
     for key in ("resolution", "h_over_dx", "end_time", "cfl", "output_interval", "snapshot_interval",
                 "artificial_stress_exponent"):
         _positive(getattr(sim, key), f"simulation.{key}")
@@ -262,6 +266,17 @@ def _validate_body(name, body, sim, materials):
                              f"2h = {support:g} m: the free particles beside the clamp would not see a full support")
 
 
+def _estimated_particles(body, sim):
+    """About how many particles ``body`` will have (its lattice and clamp regions), in floating point
+    so that an absurd size cannot overflow."""
+    dx = sim.resolution
+    depth = body.clamp_depth if body.clamp_depth is not None else 2.0 * sim.h_over_dx * dx
+    counts = [max(1.0, edge / dx) for edge in body.size]
+    for side in body.clamped_sides:
+        counts[1 if side in ("bottom", "top") else 0] += math.ceil(depth / dx)
+    return math.prod(counts)
+
+
 def scene_from_dict(raw):
     """Validate a nested dict (as read from TOML) and return a :class:`Scene`."""
     known = {"name", "description", "simulation", "materials", "bodies"}
@@ -283,7 +298,7 @@ def scene_from_dict(raw):
         bodies[name] = body
     if not bodies:
         raise SceneError("the scene has no [bodies]")
-    count = sum(math.prod(max(1, round(edge / sim.resolution)) for edge in body.size) for body in bodies.values())
+    count = sum(_estimated_particles(body, sim) for body in bodies.values())
     if count > sim.max_particles:
         raise SceneError(f"the scene would have about {count:.3g} particles at simulation.resolution = "
                          f"{sim.resolution:g} m, more than simulation.max_particles = {sim.max_particles:g} "

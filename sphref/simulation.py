@@ -32,7 +32,7 @@ class RunResult:
     particles: object  # final Particles
 
 
-def run(scene, out_dir=None, progress=False, interruptible=False, resume=False):
+def run(scene, out_dir=None, progress=False, interruptible=False, resume=False, parent_pid=None):
     """Run a scene to its end time (or until the projectile has separated, if the scene asks).
 
     Parameters
@@ -46,6 +46,9 @@ def run(scene, out_dir=None, progress=False, interruptible=False, resume=False):
     interruptible : bool
         End the run cleanly on SIGINT or SIGTERM (status "interrupted", the files so far kept and
         summary.json written). Only from the main thread.
+    parent_pid : int or None
+        With ``interruptible``, also end the run cleanly once this process is no longer the parent
+        (how a sweep's workers stop when the sweep is killed outright).
     resume : bool
         Continue the run in ``out_dir`` from its last snapshot, exactly as if it had not stopped:
         the snapshots after it are removed and history.csv is cut back to it (see :func:`resumable`).
@@ -67,7 +70,7 @@ def run(scene, out_dir=None, progress=False, interruptible=False, resume=False):
     contact = observers.Contact(p, sim) if sim.projectile else None
     history = observers.History(p, out_dir, sim.output_interval, contact, resuming=resume)
     integrity = observers.Integrity(p, sim.snapshot_interval)
-    interruption = observers.Interruption() if interruptible else None
+    interruption = observers.Interruption(parent_pid) if interruptible else None
     state = observers.RunState(scene=scene, particles=p)
 
     def run_state():

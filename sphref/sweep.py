@@ -19,6 +19,7 @@ import multiprocessing
 import os
 import re
 import shutil
+import threading
 import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -51,13 +52,17 @@ def run_case(raw_scene, assignments, directory):
     An earlier case in ``directory`` (one that is stale or incomplete) is kept as ``<name>.previous``.
     """
     directory = Path(directory)
+    parent = os.getppid()
     scene = scene_from_dict(apply_overrides(raw_scene, assignments))
     scratch = directory.with_name(directory.name + ".running")
     shutil.rmtree(scratch, ignore_errors=True)
     scratch.mkdir(parents=True)
     io.write_atomic(scratch / "scene.toml", scene.to_toml())
     try:
-        summary = run(scene, out_dir=scratch).summary
+        # in a worker process, Ctrl-C, SIGTERM or the death of the sweep end the case cleanly (it is rerun
+        # later); signal handlers can only be set from a main thread, so a thread-pool case runs on
+        in_main_thread = threading.current_thread() is threading.main_thread()
+        summary = run(scene, out_dir=scratch, interruptible=in_main_thread, parent_pid=parent).summary
     except SimulationError:
         summary = json.loads((scratch / "summary.json").read_text())
     if directory.exists():
@@ -65,6 +70,8 @@ def run_case(raw_scene, assignments, directory):
         shutil.rmtree(previous, ignore_errors=True)
         os.replace(directory, previous)
     os.replace(scratch, directory)
+    if os.getppid() != parent:  # the sweep was killed: no one will send more work or read this result
+        os._exit(1)
     return summary
 
 

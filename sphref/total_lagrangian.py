@@ -40,6 +40,7 @@ from scipy.spatial import cKDTree
 from sphref import equations
 from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel_and_derivative
 from sphref.neighbours import PairScatter, Pairs
+from sphref.scene import SceneError
 
 
 def _outer(a, b):
@@ -99,6 +100,12 @@ class ReferenceConfiguration:
         shape = _outer(-X_ab, grad)
         M = scatter(V0[j] * shape, V0[i] * shape)
         M[~members] = np.eye(p.dim)
+        singular = np.flatnonzero(np.abs(np.linalg.det(M)) < 1e-6)
+        if singular.size:
+            a = int(singular[0])
+            raise SceneError(f"particle {a} of the total-Lagrangian body '{p.body_names[p.body[a]]}' has too few "
+                             "neighbours within 2h for a kernel-gradient correction (a body one particle thick, or "
+                             "h_over_dx too small)")
         M_inverse_T = np.linalg.inv(M).transpose(0, 2, 1)
         grad_i = _apply(equations.per_pair(M_inverse_T, i), grad)
         grad_j = -_apply(equations.per_pair(M_inverse_T, j), grad)

@@ -209,3 +209,37 @@ def test_every_observer_state_survives_a_snapshot(tmp_path):
                 assert value.any()
             else:
                 assert restored[key] == value, (type(observer).__name__, key)
+
+
+@pytest.mark.parametrize("key, value, ratio", [("bulk_modulus", "-1e9", "12.6"), ("shear_modulus", "-1e9", "0.542")])
+def test_impossible_moduli_name_the_poisson_ratio_they_imply(in_tmp, capsys, key, value, ratio):
+    assert cli.main(["run", "plastic-projectile", "--set", f"materials.wall.{key}={value}", "--quiet"]) == 2
+    line = _one_error_line(capsys)
+    assert f"materials.wall: {key} must be a positive finite number" in line
+    assert f"Poisson ratio of {ratio}, outside the physical range -1 to 0.5" in line
+
+
+def test_an_unreadable_scene_and_an_unwritable_out_are_one_line(in_tmp, capsys, monkeypatch):
+    # (as root, file permissions do not stop a read or a write, so the refusals are simulated)
+    (in_tmp / "scene.toml").write_text('name = "x"\n')
+    real_read_text = Path.read_text
+
+    def refuse_the_scene(path, *args, **kwargs):
+        if path.name == "scene.toml":
+            raise PermissionError(13, "Permission denied")
+        return real_read_text(path, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "read_text", refuse_the_scene)
+    assert cli.main(["run", "scene.toml", "--quiet"]) == 2
+    assert "scene file 'scene.toml' cannot be read: Permission denied" in _one_error_line(capsys)
+    monkeypatch.undo()
+    real_mkdir = Path.mkdir
+
+    def refuse_to_create(path, *args, **kwargs):
+        if "locked" in str(path):
+            raise PermissionError(13, "Permission denied")
+        return real_mkdir(path, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "mkdir", refuse_to_create)
+    assert cli.main(["run", "plastic-projectile", "--out", "locked/run", "--quiet"]) == 2
+    assert "cannot write to 'locked/run': Permission denied" in _one_error_line(capsys)

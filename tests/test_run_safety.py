@@ -3,6 +3,7 @@ SIGTERM and SIGKILL leave either the previous complete run or a consistent new o
 
 import json
 import os
+import random
 import signal
 import subprocess
 import sys
@@ -106,11 +107,14 @@ def _start(out, *extra):
 
 
 def _wait_for_snapshots(directory, count, process, timeout=120):
+    """Until the run has written ``count`` snapshots, then a random moment more (up to 0.3 s), so that
+    a signal sent next may land anywhere in a step, a snapshot write or the history's."""
     deadline = time.monotonic() + timeout
     while len(io.list_snapshots(directory / "snapshots")) < count:
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline, "the run wrote no snapshots"
         time.sleep(0.05)
+    time.sleep(random.uniform(0.0, 0.3))
 
 
 @pytest.mark.parametrize("signal_number, exit_status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -154,7 +158,7 @@ def test_an_interrupted_run_resumes_bit_for_bit(in_tmp, capsys):
     process = subprocess.Popen([sys.executable, "-m", "sphref.cli", "run", "plastic-projectile", *scene, "--out",
                                 "cut"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                env={**os.environ, "PYTHONPATH": checkout})
-    _wait_for_snapshots(in_tmp / "cut.running", 16, process)  # past the wall's peak deflection and first yield
+    _wait_for_snapshots(in_tmp / "cut.running", 12, process)  # well into the impact, well before its end
     process.send_signal(signal.SIGINT)
     process.communicate(timeout=120)
     assert process.returncode == 130

@@ -247,3 +247,12 @@ def test_an_unreadable_scene_and_an_unwritable_out_are_one_line(in_tmp, capsys, 
     monkeypatch.setattr(Path, "mkdir", refuse_to_create)
     assert cli.main(["run", "plastic-projectile", "--out", "locked/run", "--quiet"]) == 2
     assert "cannot write to 'locked/run': Permission denied" in _one_error_line(capsys)
+
+
+def test_a_scene_at_rest_runs_and_says_it_has_no_restitution(in_tmp, capsys):
+    at_rest = ["--set", "bodies.projectile.velocity=[0.0, 0.0]", "--set", "simulation.resolution=0.02",
+               "--set", "simulation.end_time=1e-4", "--quiet"]
+    assert cli.main(["run", "plastic-projectile", *at_rest, "--out", "rest"]) == 0
+    out = capsys.readouterr().out
+    assert "coefficient of restitution  none: the projectile had no initial speed" in out
+    assert "(the initial energy is zero)" in out

@@ -1,8 +1,7 @@
 """REPORT.md for the reproduction of Cleary (2009): the paper's figures redrawn and its claims, measured.
 
-Every number in the claims table is computed here from the finished runs; only the one-sentence
-explanations in ``EXPLANATIONS`` are written by hand, after looking at the runs (they say so when a
-run they describe is missing).
+Every number in the claims table is computed here from the finished runs, those in the one-sentence
+explanations (:func:`explanations`, written after looking at the runs) included.
 """
 
 import json
@@ -89,7 +88,7 @@ def angular_velocity(snapshot, body):
 
 def wall_centreline(initial, final, dx):
     """Length of the wall's centreline (the polyline through the mean position of each particle row)
-    and the largest distance between neighbouring row centres (above the kernel support 2h = 2.6 dx,
+    and the largest distance between neighbouring row centres (above the kernel support 2h = 3 dx,
     the rows no longer interact: the wall has broken there)."""
     names = [str(n) for n in initial["body_names"]]
     mask = initial["body"] == names.index("wall")
@@ -99,39 +98,79 @@ def wall_centreline(initial, final, dx):
     return float(gaps.sum()), float(gaps.max())
 
 
-# One sentence per claim on why sphref differs, written after examining the runs of 2026-12-13 (10 mm
-# unless stated; the "Investigations" tables below hold the numbers they cite).
-EXPLANATIONS = {
-    "P1": "Lower throughout: the artificial viscosity (α = 1, β = 2, as in the paper) removes 43–79 % of the "
-          "initial energy, at the impact and in the wall's vibration; with ρ₀ = 2700 the range is the same.",
-    "P2": "The viscosity takes 46 % of the energy even with no plasticity; ρ₀ = 2700 gives 0.697 too.",
-    "P3": "Below 5e6 Pa the COR is flat (0.518–0.528), so where its minimum falls is within that spread.",
-    "P4": "As P1: the level of the plateau is set by the viscous losses.",
-    "P5": "The projectile is loaded harder than the paper's: its yield thresholds scale with the inertial "
-          "stress ρ₀v², and ρ₀ (not given by the paper) is 7850 here; with 2700 the strain at 2e7 Pa falls "
-          "from 0.81 to 0.26.",
-    "P6": "As P5.",
-    "P7": "Agrees.",
-    "P8": "The artificial viscosity, not plasticity, does most of the dissipating: its shear stress, about "
-          "ρ₀ α c₀ h |∇v|, exceeds Y at the impact's strain rates, so a soft projectile flows as a viscous body.",
-    "P9": "The wall is slower to load and unload than the paper's; with ρ₀ = 2700 the projectile turns "
-          "earlier (see Investigations), as a lighter system should.",
-    "H1": "Hardening lowers the strain monotonically, as in the paper, but by less: strains are larger overall (P5).",
-    "H2": "Both larger than the paper's 0.95, as P5; the hardening case is again the softer one.",
-    "S1": "Agrees: over 97 % of the 1000 rad/s spin is gone after the impact.",
-    "W1": "The plastic strain at these Y sits in the fixed end rows, where the clamped corners concentrate "
-          "stress at the particle scale; with ρ₀ = 2700 there is none at 1e9 Pa.",
-    "W5": "As P2, plus plastic work at the fixed ends (W1).",
-    "W2": "Larger, and not converged: 2.15 at 5 mm. A one-particle maximum at a clamped corner.",
-    "W3": "Larger and later: the wall moves more slowly (ρ₀, P9) and the maximum is not converged (W2).",
-    "W4": "Close to the paper's, at a yield stress of the same order.",
-    "W6": "Not trustworthy: in this run the artificial stress does work equal to 69 % of the initial "
-          "energy and the ledger's residual is −20 %; at strains above about 2 the artificial stress "
-          "injects energy.",
-    "W7": "As W6.",
-    "W8": "The wall stretches less far than the paper's at this Y, and its strain is concentrated (W6).",
-    "W10": "At Y = 5e6 Pa the projectile is still held in the pocket the wall forms around it at 40 ms.",
-}
+def _percent(case, term):
+    energy = case.summary["energy"]
+    return 100 * energy[term] / energy["initial"]
+
+
+def _broken_at(case, body):
+    """When ``body`` was first seen in pieces (ms), or None."""
+    t = case.summary["broken_at"][body]
+    return None if t is None else 1e3 * t
+
+
+CONVERGENCE_ELASTIC_10MM = Path(__file__).parents[1] / "convergence" / "results" / "elastic-limit" / "cases" / "0.01"
+
+
+def explanations(runs):
+    """One sentence per claim on why sphref differs, {claim key: text}. The sentences were written after
+    looking at the runs; every number in them is computed from the runs here."""
+    py, wy = load_study(runs, "projectile-yield"), load_study(runs, "wall-yield")
+    wl, rho = load_study(runs, "wall-long"), load_study(runs, "projectile-yield-rho2700")
+    wall_fine = load_study(runs, "wall-yield-5mm")
+    text = {
+        "P4": "As P1: the level of the plateau is set by the viscous losses.",
+        "P7": "Agrees.",
+        "P8": "The artificial viscosity, not plasticity, does most of the dissipating: its shear stress, about "
+              "ρ₀ α c₀ h |∇v|, exceeds Y at the impact's strain rates, so a soft projectile flows as a viscous body.",
+        "P9": "The wall is slower to load and unload than the paper's; with ρ₀ = 2700 the projectile turns "
+              "earlier (see Investigations), as a lighter system should.",
+        "H1": "Hardening lowers the strain monotonically, as in the paper, but by less.",
+        "H2": "Both larger than the paper's 0.95; the hardening case is again the softer one.",
+        "S1": "Agrees: almost all of the 1000 rad/s spin is gone after the impact.",
+        "W4": "Close to the paper's, at a yield stress of the same order.",
+        "W10": "At these Y the projectile is still held in the pocket the wall forms around it.",
+    }
+    if py:
+        viscous = [_percent(c, "viscous_work") for c in py.values()]
+        text["P1"] = (f"Lower throughout: the artificial viscosity (α = 1, β = 2, as in the paper) removes "
+                      f"{min(viscous):.0f}–{max(viscous):.0f} % of the initial energy, at the impact and in the "
+                      "wall's vibration.")
+        flat = [c.cor for y, c in py.items() if y <= 5e6 and c.cor is not None]
+        if flat:
+            text["P3"] = (f"Below 5e6 Pa the COR is flat ({min(flat):.3f}–{max(flat):.3f}), so where its minimum "
+                          "falls is within that spread.")
+        if 1e8 in py:
+            text["P2"] = (f"The viscosity takes {_percent(py[1e8], 'viscous_work'):.0f} % of the energy even with "
+                          "no plasticity" + (f"; ρ₀ = 2700 gives {_fmt(rho[1e8].cor)}." if 1e8 in rho else "."))
+        high = [py[y].strain("projectile") for y in (5e7, 1e8) if y in py]
+        text["P5"] = "Agrees." if high and max(high) == 0 else "See P6."
+        text["P6"] = ("The projectile is loaded harder than the paper's: its yield thresholds scale with the inertial "
+                      "stress ρ₀v², and ρ₀ (not given by the paper) is 7850 here"
+                      + (f"; with 2700 the strain at 2e7 Pa is {rho[2e7].strain('projectile'):.2f}." if 2e7 in rho else "."))
+    if (CONVERGENCE_ELASTIC_10MM / "summary.json").exists():
+        wall = json.loads((CONVERGENCE_ELASTIC_10MM / "summary.json").read_text())["measures"]["wall"]
+        text["W1"] = (f"No clamp keeps the wall elastic: the elastic wall itself carries a peak von Mises stress of "
+                      f"{wall['peak_von_mises_stress'] / 1e6:.0f} MPa beside its clamps and over "
+                      f"{wall['peak_von_mises_stress_exceeded_by_5_percent'] / 1e6:.0f} MPa in 5 % of it (convergence "
+                      "study, elastic limit, 10 mm; beam theory and the limit: docs/modelling.md, decision 14).")
+    if 6e8 in wy:
+        torn = _broken_at(wy[6e8], "wall")
+        text["W5"] = ((f"At 6e8 Pa the wall tore off its clamps at {torn:.1f} ms and the projectile went through. "
+                       if torn is not None else "") + "At 1e9 Pa as P2, plus the plastic work beside the clamps.")
+    text["W2"] = ("Larger, and not converged" + (f" ({wall_fine[2e8].strain('wall'):.2f} at 5 mm)" if 2e8 in wall_fine
+                                                 else "") + ": a one-particle maximum beside a clamp.")
+    if 5e7 in wy:
+        size = "The size agrees" if abs(wy[5e7].strain("wall") - 0.79) < 0.1 else "The size differs"
+        text["W3"] = f"{size}; it is reached later, as the wall moves more slowly than the paper's (P9)."
+    for key, y in (("W6", 2e6), ("W8", 5e6)):
+        if y in wy and _broken_at(wy[y], "wall") is not None:
+            text[key] = (f"The wall necks beside its clamps and comes off them at {_broken_at(wy[y], 'wall'):.0f} ms "
+                         "(sphref has no failure model: a numerical fracture, reported by the run); the paper's wall "
+                         "stays attached, as the one-row clamp's did (column before).")
+    if wl and _broken_at(next(iter(wl.values())), "wall") is not None:
+        text["W7"] = f"As W8: the wall came off its clamps at {_broken_at(next(iter(wl.values())), 'wall'):.0f} ms."
+    return text
 
 
 def claims(runs):
@@ -142,9 +181,10 @@ def claims(runs):
     wy = load_study(runs, "wall-yield")
     wl = load_study(runs, "wall-long")
     rows = []
+    why = explanations(runs)
 
     def add(key, claim, paper, measured):
-        rows.append((claim, paper, measured, EXPLANATIONS.get(key, "")))
+        rows.append((claim, paper, measured, why.get(key, "")))
 
     if py:
         cors = {y: c.cor for y, c in py.items() if c.cor is not None}
@@ -212,7 +252,7 @@ def claims(runs):
         if 5e6 in wy:
             case = wy[5e6]
             length, widest_gap = wall_centreline(case.initial(), case.final(), 0.01)
-            broken = f", broken (rows {widest_gap * 100:.0f} cm apart)" if widest_gap > 0.026 else ", intact"
+            broken = f", broken (rows {widest_gap * 100:.0f} cm apart)" if widest_gap > 0.03 else ", intact"
             add("W8", "Wall at Y = 5e6 Pa: stretched centreline length and peak plastic strain",
                 "> 2 m, intact; ≈ 1.5", f"{length:.2f} m{broken}; {case.strain('wall'):.2f}")
     if wl:
@@ -321,29 +361,60 @@ def investigation_tables(runs):
     return lines
 
 
-INVESTIGATION_TEXT = """What the investigations show (numbers in the tables above):
+def _pascal(y):
+    """A yield stress as the paper writes it: 1e5, 5e6."""
+    return f"{y:.0e}".replace("e+0", "e").replace("e+", "e")
 
-- **Density.** The paper does not give ρ₀. With 2700 kg/m³ instead of 7850 the projectile turns back
-  earlier, plasticity sets in at lower strain (Y = 2e7 Pa: ε_p 0.26 instead of 0.81) and the wall stays
-  elastic at Y = 1e9 Pa, all closer to the paper; the COR levels barely move. The density therefore
-  explains much of the shift of the yield-stress thresholds, not the lower COR. sphref keeps 7850
-  (docs/modelling.md, decision 1) rather than fit ρ₀ to the paper.
-- **Artificial viscosity.** It removes about half of the impact energy. A tenth of it (α = 0.1) is not a
-  usable alternative: the runs become unstable — the artificial stress then does work of up to twice the
-  initial energy, and the elastoplastic wall breaks and lets the projectile through for Y ≤ 2e8 Pa.
-- **Resolution.** At 5 mm the maximum plastic strains roughly double (wall Y = 2e8 Pa: 0.95 → 2.15): the
-  maximum is a one-particle extreme at a stress concentration (clamped corners, projectile corners)
-  and is not converged at the paper's 10 mm. The CORs move by up to 0.12. Worse, with the elastic
-  projectile (Y = 1e8 Pa) at 5 mm the elastic wall tears off its clamps at about 8 ms and flies away
-  with the projectile following it (COR 0.10, "went through"): the clamp of Sec. 3, a single fixed
-  particle row, holds at 10 mm but not at 5 mm. A clamp of the paper's physical thickness (two 5 mm
-  rows) tears off just the same, at about 8 ms: the wall fails at the clamp's edge, where the membrane
-  stress concentrates, not for want of clamp.
-- **Tensile instability.** Without the artificial stress the wall breaks at the impact point
-  (README, decision 6); with it, the artificial stress does work of 7–31 % of the initial energy in
-  the projectile cases, and up to 69 % in the wall cases with strains above about 2 (Y ≤ 2e6 Pa), so
-  those cases are qualitative only.
-"""
+
+def investigation_text(runs):
+    """What the investigations show, in a few sentences whose numbers are computed from the runs."""
+    studies = {name: load_study(runs, name) for name in BY_NAME}
+    py, wy = studies["projectile-yield"], studies["wall-yield"]
+    lines = ["What the investigations show (numbers in the tables above):", ""]
+    dense, light = py, studies["projectile-yield-rho2700"]
+    if 1e8 in dense and 1e8 in light:
+        turn = [_milliseconds(time_projectile_stops(s[1e8].history)) for s in (dense, light)]
+        strain = [f"{s[2e7].strain('projectile'):.2f}" if 2e7 in s else "—" for s in (dense, light)]
+        lines.append(f"- **Density.** The paper does not give ρ₀. With 2700 kg/m³ instead of 7850 the projectile "
+                     f"turns back at {turn[1]} instead of {turn[0]} (Y = 1e8 Pa) and its plastic strain at "
+                     f"Y = 2e7 Pa is {strain[1]} instead of {strain[0]}; the COR levels move by at most "
+                     f"{max(abs(light[y].cor - dense[y].cor) for y in light if y in dense and light[y].cor and dense[y].cor):.3f}. "
+                     "sphref keeps 7850 (docs/modelling.md, decision 1) rather than fit ρ₀ to the paper.")
+    viscous = [_percent(c, "viscous_work") for c in list(py.values()) + list(wy.values())]
+    low = list(studies["projectile-yield-alpha0.1"].values()) + list(studies["wall-yield-alpha0.1"].values())
+    if viscous and low:
+        torn = sorted(y for y, c in studies["wall-yield-alpha0.1"].items() if _broken_at(c, "wall") is not None)
+        lines.append(f"- **Artificial viscosity.** At the paper's α = 1 it removes {min(viscous):.0f}–{max(viscous):.0f} % "
+                     f"of the initial energy. A tenth of it (α = 0.1) is not a usable alternative: the artificial "
+                     f"stress then does work of up to {max(_percent(c, 'artificial_stress_work') for c in low):.0f} % "
+                     f"of the initial energy, the energy residual reaches "
+                     f"{min(100 * c.summary['energy']['residual_fraction'] for c in low):.0f} %"
+                     + (f", and the wall tears at Y = {', '.join(_pascal(y) for y in torn)} Pa." if torn else "."))
+    changes = []
+    for name, body in (("projectile-yield-5mm", "projectile"), ("wall-yield-5mm", "wall")):
+        coarse = studies[name.removesuffix("-5mm")]
+        for y, fine in studies[name].items():
+            if y in coarse:
+                changes.append((body, y, coarse[y], fine))
+    if changes:
+        moved = [abs(f.cor - c.cor) for _, _, c, f in changes if f.cor is not None and c.cor is not None]
+        strains = ", ".join(f"{body} Y = {_pascal(y)}: {c.strain(body):.2f} → {f.strain(body):.2f}"
+                            for body, y, c, f in changes if f.strain(body) > 0)
+        broken = [f"{body} Y = {_pascal(y)} Pa" for body, y, _, f in changes if not all(f.summary["intact"].values())]
+        lines.append(f"- **Resolution.** From 10 to 5 mm the maximum plastic strains grow ({strains}): a "
+                     "one-particle extreme at a stress concentration, not converged at the paper's 10 mm "
+                     "(`verification/convergence/REPORT.md` has the measures that do converge)"
+                     + (f"; the CORs move by up to {max(moved):.3f}" if moved else "")
+                     + (f"; at 5 mm a body came apart in {', '.join(broken)}." if broken else "; every body holds at 5 mm."))
+    stress = [_percent(c, "artificial_stress_work") for c in py.values()]
+    wall_stress = [_percent(c, "artificial_stress_work") for c in wy.values()]
+    if stress and wall_stress:
+        lines.append(f"- **Tensile instability.** Without the artificial stress an updated-Lagrangian wall breaks "
+                     f"(decision 6); with it, the artificial stress does work of {min(stress):.1f} to {max(stress):.1f} % "
+                     f"of the initial energy in the projectile cases and {min(wall_stress):.1f} to "
+                     f"{max(wall_stress):.1f} % in the wall cases.")
+    return "\n".join(lines) + "\n"
+
 
 
 def compute_times(runs):
@@ -385,7 +456,7 @@ def write_report(runs, here):
         "|---|---|---|---|---|",
     ]
     lines += [f"| {c} | {p} | {m} | {previous['claims'].get(c, '—')} | {e} |" for c, p, m, e in claims(runs)]
-    lines += ["", "## Investigations of the differences", ""] + investigation_tables(runs) + [INVESTIGATION_TEXT]
+    lines += ["", "## Investigations of the differences", ""] + investigation_tables(runs) + [investigation_text(runs)]
     lines += ["", "## Compute time", "",
               "Run time of each case as its summary.json records it, summed per study. The cases ran two at a",
               "time on this 2-core machine, at times beside other work, so these overstate the one-core cost",

@@ -88,7 +88,8 @@ def _numeric(values):
 def plot_sweep_restitution(rows, param, path, title=""):
     """Coefficient of restitution against the swept parameter, log axis (like Cleary 2009 Figs. 6, 15).
 
-    Cases whose projectile never separated have no coefficient and are marked along the bottom axis.
+    Cases without a coefficient (the projectile never separated, or went on through) are marked along
+    the bottom axis.
     """
     values = _numeric([row["value"] for row in rows])
     cor = np.array([np.nan if row["coefficient_of_restitution"] in (None, "") else float(row["coefficient_of_restitution"])
@@ -96,9 +97,11 @@ def plot_sweep_restitution(rows, param, path, title=""):
     order = np.argsort(values)
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     ax.semilogx(values[order], cor[order], "o-", label="coefficient of restitution")
-    missing = np.isnan(cor)
-    if missing.any():
-        ax.semilogx(values[missing], np.zeros(missing.sum()), "x", color="C3", label="not separated")
+    separated = np.array([row.get("separated") in (True, "True") for row in rows])
+    for missing, marker, label in ((np.isnan(cor) & ~separated, "x", "not separated (no COR)"),
+                                   (np.isnan(cor) & separated, "v", "went on through (no COR)")):
+        if missing.any():
+            ax.semilogx(values[missing], np.zeros(missing.sum()), marker, color="C3", label=label)
     ax.set_xlabel(param)
     ax.set_ylabel("coefficient of restitution")
     ax.set_ylim(0, 1)

@@ -444,10 +444,14 @@ class ProgressBar(Observer):
                         bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} ms simulated [{elapsed}<{remaining}]")
 
     def start(self, run):
-        self.bar.update(run.t * 1e3)  # a resumed run starts part of the way
+        self._advance(run.t)  # a resumed run starts part of the way
 
     def after_step(self, run):
-        self.bar.update(run.record.dt * 1e3)
+        self._advance(run.record.dt)
+
+    def _advance(self, seconds):
+        # the steps' sum can pass the end time by round-off, which tqdm would warn about
+        self.bar.update(max(0.0, min(seconds * 1e3, self.bar.total - self.bar.n)))
 
     def finish(self, run):
         self.bar.close()

@@ -1,5 +1,7 @@
 """Figures of a run: bodies shaded by plastic strain (like Cleary 2009 Figs. 2-3) and strain histories (Fig. 5)."""
 
+import re
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -113,6 +115,18 @@ def plot_sweep_restitution(rows, param, path, title=""):
     plt.close(fig)
 
 
+UNITS = {"yield_stress": "Pa", "hardening_modulus": "Pa", "bulk_modulus": "Pa", "shear_modulus": "Pa",
+         "density": "kg/m³", "angle": "degrees", "spin": "rad/s", "resolution": "m", "end_time": "s"}
+
+
+def _value_label(value):
+    """A swept value for a legend, every one in the same notation: 1e+05 and 1e+07, not 100000 and 1e+07."""
+    number = float(value)
+    if number == 0 or 1e-2 <= abs(number) < 1e3:
+        return f"{number:.3g}"
+    return re.sub(r"\.?0+e", "e", f"{number:.2e}")
+
+
 def plot_sweep_strain_histories(rows, histories, body, param, path, title=""):
     """Maximum plastic strain of ``body`` against time, one curve per case (like Figs. 5, 8, 14)."""
     fig, ax = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
@@ -120,13 +134,14 @@ def plot_sweep_strain_histories(rows, histories, body, param, path, title=""):
     colours = plt.cm.viridis(np.linspace(0, 0.9, len(rows)))
     for colour, k in zip(colours, order):
         history = histories[k]
-        ax.plot(history["time"] * 1e3, history[f"max_eps_p_{body}"], color=colour, label=f"{float(rows[k]['value']):g}")
+        ax.plot(history["time"] * 1e3, history[f"max_eps_p_{body}"], color=colour, label=_value_label(rows[k]["value"]))
     ax.set_xlabel("time (ms)")
     ax.set_ylabel(f"maximum plastic strain of the {body}")
     ax.set_ylim(bottom=0)
     ax.set_xlim(left=0)
     ax.grid(alpha=0.3)
-    ax.legend(title=param.split(".")[-1], fontsize=8, ncol=2)
+    key = param.split(".")[-1]
+    ax.legend(title=f"{key} ({UNITS[key]})" if key in UNITS else key, fontsize=8, ncol=2)
     if title:
         ax.set_title(title, fontsize=10)
     io.save_figure(fig, path)

@@ -170,3 +170,10 @@ def test_sigkill_of_a_sweep_ends_its_workers_and_a_rerun_redoes_their_cases(tmp_
     rerun = CountingExecutor()
     sweep.run_sweep("plastic-projectile", PARAM, ["1e5", "1e6"], out, overrides=TINY, executor=rerun)
     assert rerun.submitted == [[f"{PARAM}=1e5"], [f"{PARAM}=1e6"]]
+
+
+def test_sweep_legends_write_every_value_in_one_notation():
+    from sphref.plot import _value_label
+
+    assert [_value_label(v) for v in ("1e5", "100000", "1e7", "2.5e6")] == ["1e+05", "1e+05", "1e+07", "2.5e+06"]
+    assert [_value_label(v) for v in ("0", "14", "45")] == ["0", "14", "45"]

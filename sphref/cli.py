@@ -109,6 +109,13 @@ def _resume_directory(args):
     return scene, out_dir, scratch
 
 
+def _figure_title(scene):
+    """The scene's name with what a reader needs to tell runs apart: the resolution and each yield stress."""
+    yields = [f"{name} Y = {scene.materials[body.material].yield_stress:.3g} Pa" for name, body in scene.bodies.items()
+              if scene.materials[body.material].yield_stress is not None]
+    return ", ".join([f"{scene.name}: dx = {scene.simulation.resolution * 1e3:g} mm", *yields])
+
+
 def command_run(args):
     if args.resume:
         scene, out_dir, scratch = _resume_directory(args)
@@ -131,8 +138,9 @@ def command_run(args):
         summary = json.loads((scratch / "summary.json").read_text())
     snapshots = [io.read_snapshot(p) for p in io.list_snapshots(scratch / "snapshots")]
     body_names = [str(n) for n in snapshots[0]["body_names"]]
-    plot.plot_snapshots(snapshots, scene.simulation.resolution, scratch / "frames.png", title=scene.name)
-    plot.plot_plastic_strain_history(history, body_names, scratch / "plastic_strain.png", title=scene.name)
+    title = _figure_title(scene)
+    plot.plot_snapshots(snapshots, scene.simulation.resolution, scratch / "frames.png", title=title)
+    plot.plot_plastic_strain_history(history, body_names, scratch / "plastic_strain.png", title=title)
     _install(scratch, out_dir)
     for warning in summary["warnings"]:  # from the health checks (sphref/health.py)
         say(f"warning: {warning}")

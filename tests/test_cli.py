@@ -281,3 +281,8 @@ def test_each_health_warning_gets_one_line(in_tmp, capsys, monkeypatch):
     monkeypatch.setattr(cli, "run", real_run)
     assert cli.main(["run", "plastic-projectile", *TINY, "--out", str(in_tmp / "whole"), "--quiet"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_figure_titles_name_the_resolution_and_each_yield_stress():
+    scene = load_scene("plastic-projectile", ["simulation.resolution=0.005", "materials.projectile.yield_stress=1e6"])
+    assert cli._figure_title(scene) == "plastic-projectile: dx = 5 mm, projectile Y = 1e+06 Pa"

@@ -177,3 +177,14 @@ def test_sweep_legends_write_every_value_in_one_notation():
 
     assert [_value_label(v) for v in ("1e5", "100000", "1e7", "2.5e6")] == ["1e+05", "1e+05", "1e+07", "2.5e+06"]
     assert [_value_label(v) for v in ("0", "14", "45")] == ["0", "14", "45"]
+
+
+def test_a_dask_cluster_runs_a_sweep_unchanged(tmp_path):
+    distributed = pytest.importorskip("distributed", reason="Dask is an optional extra: pip install '.[dask]'")
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as client:
+        rows = sweep.run_sweep("plastic-projectile", PARAM, ["1e5", "1e7"], tmp_path, overrides=TINY,
+                               executor=client.get_executor())
+    assert [row["value"] for row in rows] == [1e5, 1e7] and all(row["status"] == "completed" for row in rows)
+    resumed = CountingExecutor()
+    sweep.run_sweep("plastic-projectile", PARAM, ["1e5", "1e7"], tmp_path, overrides=TINY, executor=resumed)
+    assert resumed.submitted == []  # the cases Dask ran are finished cases like any other

@@ -29,7 +29,7 @@ def test_every_check_passes(quick_report):
 
 def test_every_check_is_timed_and_toleranced(quick_report):
     _, records = quick_report
-    assert {r.check.split(".")[0] for r in records} == {"1", "2", "3", "4", "5"}
+    assert {r.check.split(".")[0] for r in records} == {"1", "2", "3", "4", "5", "6"}
     for r in records:
         assert r.tolerance_reason, r.name
         assert r.seconds >= 0.0, r.name

@@ -9,12 +9,12 @@ import time
 import traceback
 from pathlib import Path
 
-from verification import (elastic_limit, kernel_normalisation, plastic_limit, radial_return_consistency,
+from verification import (cli_fuzz, elastic_limit, kernel_normalisation, plastic_limit, radial_return_consistency,
                           wave_speed)
 from verification.record import MODES, failed_record
 from verification.reporting import write_report
 
-CHECK_MODULES = (kernel_normalisation, wave_speed, elastic_limit, plastic_limit, radial_return_consistency)
+CHECK_MODULES = (kernel_normalisation, wave_speed, elastic_limit, plastic_limit, radial_return_consistency, cli_fuzz)
 
 
 def _markdown_doc(module):

@@ -51,10 +51,14 @@ def _print_summary(summary, out_dir):
     print(f"  wrote {out_dir}/: scene.toml history.csv summary.json snapshots/ frames.png plastic_strain.png")
 
 
+def _escape_control_characters(text):
+    return CONTROL_CHARACTERS.sub(lambda match: repr(match.group())[1:-1], text)
+
+
 def say(message):
     """One line on stderr, prefixed "sphref: ": control characters (a newline in a key name, say)
     are shown escaped, so the line stays one line."""
-    print("sphref: " + CONTROL_CHARACTERS.sub(lambda match: repr(match.group())[1:-1], message), file=sys.stderr)
+    print("sphref: " + _escape_control_characters(message), file=sys.stderr)
 
 
 class OutputError(Exception):
@@ -113,7 +117,8 @@ def _figure_title(scene):
     """The scene's name with what a reader needs to tell runs apart: the resolution and each yield stress."""
     yields = [f"{name} Y = {scene.materials[body.material].yield_stress:.3g} Pa" for name, body in scene.bodies.items()
               if scene.materials[body.material].yield_stress is not None]
-    return ", ".join([f"{scene.name}: dx = {scene.simulation.resolution * 1e3:g} mm", *yields])
+    title = ", ".join([f"{scene.name}: dx = {scene.simulation.resolution * 1e3:g} mm", *yields])
+    return _escape_control_characters(title)  # a control character in a name has no glyph to draw
 
 
 def command_run(args):

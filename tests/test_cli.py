@@ -286,3 +286,8 @@ def test_each_health_warning_gets_one_line(in_tmp, capsys, monkeypatch):
 def test_figure_titles_name_the_resolution_and_each_yield_stress():
     scene = load_scene("plastic-projectile", ["simulation.resolution=0.005", "materials.projectile.yield_stress=1e6"])
     assert cli._figure_title(scene) == "plastic-projectile: dx = 5 mm, projectile Y = 1e+06 Pa"
+
+
+def test_a_control_character_in_a_scene_name_is_escaped_in_figure_titles():
+    scene = load_scene("plastic-projectile", ['name="odd\\u0018name"'])
+    assert cli._figure_title(scene).startswith("odd\\x18name: dx = 10 mm")

@@ -124,30 +124,8 @@ def test_a_case_is_rerun_when_its_scene_changed_or_it_did_not_end_by_itself(tmp_
     assert again.submitted == []
 
 
-def test_sigterm_ends_a_sweep_and_its_workers(tmp_path):
-    out = tmp_path / "sweep-that-is-terminated"
-    checkout = str(Path(sweep.__file__).resolve().parents[1])
-    process = subprocess.Popen([sys.executable, "-m", "sphref.cli", "sweep", "plastic-projectile", "--param", PARAM,
-                                "--values", "1e5,1e6", "--workers", "2", "--out", str(out),
-                                "--set", "simulation.resolution=0.02", "--set", "simulation.end_time=1.0"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env={**os.environ, "PYTHONPATH": checkout})
-    deadline = time.monotonic() + 120
-    while len(list((out / "cases").glob("*.running/snapshots/*.npz"))) < 2:  # both workers are running
-        assert process.poll() is None and time.monotonic() < deadline, process.communicate()
-        time.sleep(0.05)
-    process.terminate()
-    _, err = process.communicate(timeout=60)
-    assert process.returncode == 143
-    assert err.strip().splitlines() == [f"sphref: sweep terminated; finished cases are in {out}/cases/, and a rerun resumes"]
-    deadline = time.monotonic() + 20
-    while subprocess.run(["pgrep", "-f", str(out)], capture_output=True).returncode == 0:  # a worker still runs
-        assert time.monotonic() < deadline, "the sweep's workers outlived it"
-        time.sleep(0.1)
-
-
-def test_sigkill_of_a_sweep_ends_its_workers_and_a_rerun_redoes_their_cases(tmp_path):
-    out = tmp_path / "sweep-that-is-killed"
+def _start_a_long_sweep(out):
+    """``sphref sweep`` in a child process (the same sphref as these tests), once both its workers run."""
     checkout = str(Path(sweep.__file__).resolve().parents[1])
     process = subprocess.Popen([sys.executable, "-m", "sphref.cli", "sweep", "plastic-projectile", "--param", PARAM,
                                 "--values", "1e5,1e6", "--workers", "2", "--out", str(out),
@@ -158,15 +136,34 @@ def test_sigkill_of_a_sweep_ends_its_workers_and_a_rerun_redoes_their_cases(tmp_
     while len(list((out / "cases").glob("*.running/snapshots/*.npz"))) < 2:
         assert process.poll() is None and time.monotonic() < deadline, process.communicate()
         time.sleep(0.05)
-    process.kill()  # SIGKILL: the sweep cannot clean up; its workers notice that their parent is gone
-    process.communicate(timeout=60)
-    deadline = time.monotonic() + 30
-    while subprocess.run(["pgrep", "-f", str(out)], capture_output=True).returncode == 0:
+    return process
+
+
+def _wait_until_no_process_names(out, seconds):
+    deadline = time.monotonic() + seconds
+    while subprocess.run(["pgrep", "-f", str(out)], capture_output=True).returncode == 0:  # a worker still runs
         assert time.monotonic() < deadline, "the sweep's workers outlived it"
         time.sleep(0.1)
-    for case in (out / "cases").iterdir():  # whatever a worker left is not taken for a finished case
-        assert json.loads((case / "summary.json").read_text())["status"] == "interrupted" if (
-            case / "summary.json").exists() else True
+
+
+def test_sigterm_ends_a_sweep_and_its_workers(tmp_path):
+    out = tmp_path / "sweep-that-is-terminated"
+    process = _start_a_long_sweep(out)
+    process.terminate()
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 143
+    assert err.strip().splitlines() == [f"sphref: sweep terminated; finished cases are in {out}/cases/, and a rerun resumes"]
+    _wait_until_no_process_names(out, 20)
+
+
+def test_sigkill_of_a_sweep_ends_its_workers_and_a_rerun_redoes_their_cases(tmp_path):
+    out = tmp_path / "sweep-that-is-killed"
+    process = _start_a_long_sweep(out)
+    process.kill()  # SIGKILL: the sweep cannot clean up; its workers notice that their parent is gone
+    process.communicate(timeout=60)
+    _wait_until_no_process_names(out, 30)
+    for summary in (out / "cases").glob("*/summary.json"):  # what a worker left says it was interrupted
+        assert json.loads(summary.read_text())["status"] == "interrupted"
     rerun = CountingExecutor()
     sweep.run_sweep("plastic-projectile", PARAM, ["1e5", "1e6"], out, overrides=TINY, executor=rerun)
     assert rerun.submitted == [[f"{PARAM}=1e5"], [f"{PARAM}=1e6"]]

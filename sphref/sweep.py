@@ -52,7 +52,9 @@ def run_case(raw_scene, assignments, directory):
     An earlier case in ``directory`` (one that is stale or incomplete) is kept as ``<name>.previous``.
     """
     directory = Path(directory)
-    parent = os.getppid()
+    # in a pool's worker process, the sweep that started it; None elsewhere (a script calling this
+    # directly is not stopped when its own parent, a shell, goes)
+    parent = os.getppid() if multiprocessing.parent_process() is not None else None
     scene = scene_from_dict(apply_overrides(raw_scene, assignments))
     scratch = directory.with_name(directory.name + ".running")
     shutil.rmtree(scratch, ignore_errors=True)
@@ -70,7 +72,7 @@ def run_case(raw_scene, assignments, directory):
         shutil.rmtree(previous, ignore_errors=True)
         os.replace(directory, previous)
     os.replace(scratch, directory)
-    if os.getppid() != parent:  # the sweep was killed: no one will send more work or read this result
+    if parent is not None and os.getppid() != parent:  # the sweep was killed: no one will send work or read this
         os._exit(1)
     return summary
 

@@ -215,8 +215,16 @@ def command_verify(args):
     return 1 if failed else 0
 
 
+class OneLineErrorParser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, like every other error of the command."""
+
+    def error(self, message):
+        say(f"error: {message} (see `{self.prog} --help`)")
+        sys.exit(EXIT_BAD_INPUT)
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(prog="sphref", description="SPH elastoplastic solids after Cleary (2009)")
+    parser = OneLineErrorParser(prog="sphref", description="SPH elastoplastic solids after Cleary (2009)")
     commands = parser.add_subparsers(dest="command", required=True)
 
     run_parser = commands.add_parser("run", help="run a built-in scene or a scene TOML file")

@@ -256,3 +256,15 @@ def test_a_scene_at_rest_runs_and_says_it_has_no_restitution(in_tmp, capsys):
     out = capsys.readouterr().out
     assert "coefficient of restitution  none: the projectile had no initial speed" in out
     assert "(the initial energy is zero)" in out
+
+
+@pytest.mark.parametrize("args, message", [
+    (["run", "--bogus"], "unrecognized arguments: --bogus (see `sphref --help`)"),
+    (["sweep", "plastic-projectile"], "the following arguments are required: --param, --values"),
+    (["sweep", "plastic-projectile", "--param", "x", "--values", "1", "--workers", "two"], "invalid int value: 'two'"),
+])
+def test_a_usage_error_is_one_line_and_exit_2(in_tmp, capsys, args, message):
+    with pytest.raises(SystemExit) as stopped:
+        cli.main(args)
+    assert stopped.value.code == 2
+    assert message in _one_error_line(capsys)

@@ -12,6 +12,8 @@ neighbours too, which is what lets an approaching body raise the pressure at the
 only for a particle in compression (see :func:`density_rate`).
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 
@@ -183,14 +185,40 @@ def artificial_stress(sigma, rho, epsilon, d):
     return R
 
 
-def artificial_stress_pair_term(pairs, R, W_dx, n):
+TENSILE_SUBSET_LIMIT = 0.5  # beyond this fraction of the pairs, computing all of them is faster
+
+
+@dataclass
+class ArtificialStressTerm:
+    """f_ab^n (R_a + R_b) on the pairs ``where`` (an index array, or ``slice(None)`` for every pair).
+
+    On every other pair the term is zero: R vanishes for a particle with no tensile principal stress,
+    so only pairs with a member in tension need it (:func:`artificial_stress_pair_term`).
+    """
+
+    where: np.ndarray | slice
+    value: np.ndarray  # (d, d, pairs in ``where``)
+
+
+def artificial_stress_pair_term(pairs, R, W_dx, n, only_where_tensile=True):
     """The pair factor f_ab^n (R_a + R_b) of Gray et al. (2001), with f_ab = W(r_ab) / W(dx).
 
-    Computed for every pair; :func:`acceleration` drops it for pairs of different bodies.
-    Returns (d, d, P).
+    ``only_where_tensile`` computes it only for pairs with a member whose R is not zero, which gives
+    the same accelerations (the others add exact zeros) and saves the work where little is in tension:
+    a body in flight, or before an impact has spread. Where most pairs have a member in tension (in
+    contact, 70-90 % of them), gathering the subset costs more than it saves (benchmarks/README.md),
+    so beyond ``TENSILE_SUBSET_LIMIT`` of the pairs every pair is computed.
+    Computed for same-body and cross-body pairs alike; :func:`acceleration` drops the latter.
     """
-    f_n = (pairs.W_ab / W_dx) ** n
-    return f_n * (per_pair(R, pairs.i) + per_pair(R, pairs.j))
+    where = slice(None)
+    if only_where_tensile:
+        tensile = np.any(R != 0.0, axis=(1, 2))
+        subset = np.flatnonzero(tensile[pairs.i] | tensile[pairs.j])
+        if len(subset) <= TENSILE_SUBSET_LIMIT * len(pairs.i):
+            where = subset
+    i, j = pairs.i[where], pairs.j[where]
+    f_n = (pairs.W_ab[where] / W_dx) ** n
+    return ArtificialStressTerm(where=where, value=f_n * (per_pair(R, i) + per_pair(R, j)))
 
 
 def acceleration(pairs, m, rho, sigma, P, Pi, g, artificial_stress_term=None):
@@ -210,8 +238,9 @@ def acceleration(pairs, m, rho, sigma, P, Pi, g, artificial_stress_term=None):
 
     Parameters
     ----------
-    sigma : (N, 3, 3) total stress; P : (N,) pressure; Pi : (P,) from :func:`artificial_viscosity`;
-    g : (d,) body force; artificial_stress_term : (d, d, P) f_ab^n (R_a + R_b), or None when off.
+    sigma : (N, 3, 3) total stress; P : (N,) pressure; Pi : (P,) from :func:`artificial_viscosity`, or
+    None when there is no viscosity; g : (d,) body force, or None for none;
+    artificial_stress_term : :class:`ArtificialStressTerm`, or None when off.
 
     Returns
     -------
@@ -222,16 +251,19 @@ def acceleration(pairs, m, rho, sigma, P, Pi, g, artificial_stress_term=None):
     sigma_over_rho2 = sigma[:, :d, :d] / rho[:, None, None] ** 2
     bracket = per_pair(sigma_over_rho2, i) + per_pair(sigma_over_rho2, j)
     if artificial_stress_term is not None:
-        bracket += artificial_stress_term
+        bracket[:, :, artificial_stress_term.where] += artificial_stress_term.value
     extra_pressure = Pi
     if not same.all():
         bracket *= same
         compression = np.maximum(P, 0.0) / rho**2
-        extra_pressure = Pi + np.where(same, 0.0, compression[i] + compression[j])
-    for k in range(d):
-        bracket[k, k] -= extra_pressure
+        contact_pressure = np.where(same, 0.0, compression[i] + compression[j])
+        extra_pressure = contact_pressure if Pi is None else Pi + contact_pressure
+    if extra_pressure is not None:
+        for k in range(d):
+            bracket[k, k] -= extra_pressure
     force_term = np.einsum("klp,lp->kp", bracket, pairs.gradW_ab)
-    return pairs.sum_over_pairs(m[j] * force_term, -m[i] * force_term) + g
+    dvdt = pairs.sum_over_pairs(m[j] * force_term, -m[i] * force_term)
+    return dvdt if g is None else dvdt + g
 
 
 def artificial_viscosity_power(pairs, m, v_ab, Pi):
@@ -252,6 +284,8 @@ def artificial_stress_power(pairs, m, v_ab, artificial_stress_term):
     over same-body pairs: the artificial-stress part of d(kinetic energy)/dt implied by Eq. (6). The
     artificial stress is not derived from a stored energy, so the ledger books this work separately.
     """
-    force_term = np.einsum("klp,lp->kp", artificial_stress_term, pairs.gradW_ab)
-    power = m[pairs.i] * m[pairs.j] * pairs.same_body * np.einsum("kp,kp->p", v_ab, force_term)
+    where = artificial_stress_term.where
+    i, j = pairs.i[where], pairs.j[where]
+    force_term = np.einsum("klp,lp->kp", artificial_stress_term.value, pairs.gradW_ab[:, where])
+    power = m[i] * m[j] * pairs.same_body[where] * np.einsum("kp,kp->p", v_ab[:, where], force_term)
     return float(np.sum(power))

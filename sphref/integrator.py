@@ -19,6 +19,7 @@ from sphref import equations, total_lagrangian
 from sphref.kernel import kernel
 from sphref.neighbours import Pairs
 from sphref.plasticity import radial_return
+from sphref.timing import NO_TIMING
 
 
 @dataclass(frozen=True)
@@ -27,11 +28,12 @@ class RateSettings:
 
     alpha: float  # linear artificial viscosity coefficient
     beta: float  # quadratic artificial viscosity coefficient
-    gravity: np.ndarray  # body force g, (d,)
+    gravity: np.ndarray | None  # body force g, (d,); None: none
     artificial_stress_epsilon: float | None  # Gray et al. (2001) epsilon; None: no artificial stress
     artificial_stress_exponent: float  # n in f_ab^n
     W_dx: float  # W(dx, h), the denominator of f_ab
     reference: total_lagrangian.ReferenceConfiguration | None = None  # of the total-Lagrangian bodies, if any
+    skip_inactive_physics: bool = True  # leave out the terms that are identically zero (see active_physics)
 
     @classmethod
     def from_scene(cls, simulation, particles):
@@ -42,15 +44,46 @@ class RateSettings:
             reference = total_lagrangian.ReferenceConfiguration.build(
                 p, p.total_lagrangian, youngs_modulus=9 * K * p.G / (3 * K + p.G),
                 hourglass_coefficient=simulation.hourglass_coefficient)
+        gravity = np.asarray(simulation.gravity, dtype=float)
+        skip = simulation.skip_inactive_physics
         return cls(
             alpha=simulation.alpha,
             beta=simulation.beta,
-            gravity=np.asarray(simulation.gravity, dtype=float),
+            gravity=None if skip and not gravity.any() else gravity,
             artificial_stress_epsilon=simulation.artificial_stress_epsilon if simulation.artificial_stress else None,
             artificial_stress_exponent=simulation.artificial_stress_exponent,
             W_dx=float(kernel(particles.dx, particles.h, particles.dim)),
             reference=reference,
+            skip_inactive_physics=skip,
         )
+
+    @property
+    def viscosity(self):
+        """Whether Pi_ab is computed: it is identically zero when alpha = beta = 0."""
+        return not self.skip_inactive_physics or self.alpha != 0.0 or self.beta != 0.0
+
+
+def active_physics(particles, settings):
+    """The physics a run models, for summary.json: the terms that are not identically zero.
+
+    With ``settings.skip_inactive_physics`` (the default) the others are left out of every step: the
+    return mapping for particles that cannot yield, Pi_ab when alpha = beta = 0, gravity when g = 0,
+    and the artificial stress for pairs with neither member in tension. Contact pairs exist only
+    between bodies, so a one-body scene has none to treat. Leaving a zero term out changes no
+    result beyond round-off (tests/test_active_physics.py).
+    """
+    p = particles
+    names = [str(name) for name in p.body_names]
+    bodies_where = lambda mask: [names[b] for b in np.unique(p.body[mask])]  # noqa: E731
+    return {
+        "plasticity": bodies_where(p.plastic),
+        "contact": len(np.unique(p.body)) > 1,
+        "artificial_viscosity": settings.alpha != 0.0 or settings.beta != 0.0,
+        "artificial_stress": settings.artificial_stress_epsilon is not None,
+        "gravity": settings.gravity is not None and bool(np.any(settings.gravity)),
+        "total_lagrangian": [] if settings.reference is None else bodies_where(settings.reference.members),
+        "skip_inactive_physics": settings.skip_inactive_physics,
+    }
 
 
 @dataclass
@@ -66,45 +99,56 @@ class Rates:
     hourglass_power: float = 0.0  # rate of work done by the hourglass control of total-Lagrangian bodies
 
 
-def evaluate_rates(particles, x, v, rho, S, settings, neighbours):
+def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMING):
     """All rates at state (x, v, rho, S); S must already be plastically limited (Sec. 2.3).
 
-    ``neighbours`` is a :class:`sphref.neighbours.NeighbourList` for these particles.
+    ``neighbours`` is a :class:`sphref.neighbours.NeighbourList` for these particles; ``times`` a
+    :class:`sphref.timing.PartTimes` that collects the time of each part.
     """
     p = particles
     if settings.reference is not None and neighbours.total_lagrangian is None:
         raise ValueError("the neighbour list keeps the pairs inside total-Lagrangian bodies, which would count "
                          "them twice: build it with NeighbourList.for_particles")
-    pairs = neighbours.pairs(x)
-    v_ab = equations.pair_velocity(pairs, v)
-    P = equations.pressure(rho, p.rho0, p.c0)  # Eq. (10)
-    sigma = equations.stress_tensor(P, S)  # Eq. (5)
-    Pi = equations.artificial_viscosity(pairs, v_ab, rho, p.c0, p.h, settings.alpha, settings.beta)
+    with times.part("neighbour search"):
+        pairs = neighbours.pairs(x)
+    with times.part("pressure and stress, Eqs. (5), (10)"):
+        v_ab = equations.pair_velocity(pairs, v)
+        P = equations.pressure(rho, p.rho0, p.c0)  # Eq. (10)
+        sigma = equations.stress_tensor(P, S)  # Eq. (5)
+    Pi = None
+    if settings.viscosity:
+        with times.part("artificial viscosity"):
+            Pi = equations.artificial_viscosity(pairs, v_ab, rho, p.c0, p.h, settings.alpha, settings.beta)
     artificial_stress_term = None
     if settings.artificial_stress_epsilon is not None:
-        R = equations.artificial_stress(sigma, rho, settings.artificial_stress_epsilon, p.dim)
-        artificial_stress_term = equations.artificial_stress_pair_term(
-            pairs, R, settings.W_dx, settings.artificial_stress_exponent
-        )
-    dvdt = equations.acceleration(pairs, p.m, rho, sigma, P, Pi, settings.gravity, artificial_stress_term)  # Eq. (6)
-    drhodt = equations.density_rate(pairs, p.m, v_ab, P)  # Eq. (3)
-    L = equations.velocity_gradient(pairs, p.m, v_ab, rho)
-    viscous_power = equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi)
+        with times.part("artificial stress"):
+            R = equations.artificial_stress(sigma, rho, settings.artificial_stress_epsilon, p.dim)
+            artificial_stress_term = equations.artificial_stress_pair_term(
+                pairs, R, settings.W_dx, settings.artificial_stress_exponent,
+                only_where_tensile=settings.skip_inactive_physics)
+    with times.part("momentum, Eq. (6)"):
+        dvdt = equations.acceleration(pairs, p.m, rho, sigma, P, Pi, settings.gravity, artificial_stress_term)
+    with times.part("continuity, Eq. (3)"):
+        drhodt = equations.density_rate(pairs, p.m, v_ab, P)
+    with times.part("velocity gradient"):
+        L = equations.velocity_gradient(pairs, p.m, v_ab, rho)
+    with times.part("energy ledger"):
+        viscous_power = 0.0 if Pi is None else equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi)
+        artificial_stress_power = 0.0
+        if artificial_stress_term is not None:
+            artificial_stress_power = equations.artificial_stress_power(pairs, p.m, v_ab, artificial_stress_term)
     hourglass_power = 0.0
     if settings.reference is not None:  # inside total-Lagrangian bodies, from the reference configuration
-        inside = _total_lagrangian_rates(p, x, v, rho, sigma, settings)
-        dvdt += inside.dvdt
-        L[:, :p.dim, :p.dim] = np.where(settings.reference.members[:, None, None], inside.L, L[:, :p.dim, :p.dim])
-        drhodt += inside.drhodt
-        viscous_power += inside.viscous_power
-        hourglass_power = inside.hourglass_power
+        with times.part("total-Lagrangian bodies"):
+            inside = _total_lagrangian_rates(p, x, v, rho, sigma, settings)
+            dvdt += inside.dvdt
+            L[:, :p.dim, :p.dim] = np.where(settings.reference.members[:, None, None], inside.L, L[:, :p.dim, :p.dim])
+            drhodt += inside.drhodt
+            viscous_power += inside.viscous_power
+            hourglass_power = inside.hourglass_power
     dvdt[p.fixed] = 0.0  # Sec. 3: the wall's end rows keep zero velocity
-    dSdt = equations.deviatoric_stress_rate(  # Eq. (7)
-        S, equations.strain_rate(L), equations.rotation_rate(L), p.G  # Eqs. (8), (9)
-    )
-    artificial_stress_power = 0.0
-    if artificial_stress_term is not None:
-        artificial_stress_power = equations.artificial_stress_power(pairs, p.m, v_ab, artificial_stress_term)
+    with times.part("stress rate, Eqs. (7)-(9)"):
+        dSdt = equations.deviatoric_stress_rate(S, equations.strain_rate(L), equations.rotation_rate(L), p.G)
     return Rates(dvdt=dvdt, drhodt=drhodt, dSdt=dSdt, viscous_power=viscous_power,
                  artificial_stress_power=artificial_stress_power, pairs=pairs, hourglass_power=hourglass_power)
 
@@ -127,15 +171,17 @@ def _total_lagrangian_rates(p, x, v, rho, sigma, settings):
     L = reference.gradient(v) @ F_inverse
     pairs = reference.current_pairs(x)
     v_ab = equations.pair_velocity(pairs, v)
-    Pi = equations.artificial_viscosity(pairs, v_ab, rho, p.c0, p.h, settings.alpha, settings.beta)
-    viscous_term = Pi * pairs.gradW_ab
     force = total_lagrangian.stress_force(reference, total_lagrangian.first_piola_kirchhoff(sigma, F, F_inverse))
     hourglass, hourglass_pair_force = total_lagrangian.hourglass_force(reference, F, pairs)
-    dvdt = (force + hourglass) / p.m[:, None] + pairs.sum_over_pairs(-p.m[pairs.j] * viscous_term,
-                                                                      p.m[pairs.i] * viscous_term)
+    dvdt = (force + hourglass) / p.m[:, None]
+    viscous_power = 0.0
+    if settings.viscosity:
+        Pi = equations.artificial_viscosity(pairs, v_ab, rho, p.c0, p.h, settings.alpha, settings.beta)
+        viscous_term = Pi * pairs.gradW_ab
+        dvdt += pairs.sum_over_pairs(-p.m[pairs.j] * viscous_term, p.m[pairs.i] * viscous_term)
+        viscous_power = equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi)
     drhodt = np.where(members, -rho * np.einsum("nkk->n", L), 0.0)
-    return _InsideRates(dvdt=dvdt, L=L, drhodt=drhodt,
-                        viscous_power=equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi),
+    return _InsideRates(dvdt=dvdt, L=L, drhodt=drhodt, viscous_power=viscous_power,
                         hourglass_power=float(np.sum(np.einsum("kp,kp->p", hourglass_pair_force, v_ab))))
 
 
@@ -171,7 +217,7 @@ class StepRecord:
         return float(self.plastic_dissipation.sum())
 
 
-def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf):
+def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, times=NO_TIMING):
     """Advance ``particles`` in place by one Improved Euler (Heun) step, Sec. 2.3.
 
     1. rates k0 at the current state;
@@ -180,35 +226,41 @@ def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf):
     4. rates k1 at the predicted state;
     5. corrector: y_{n+1} = y + dt (k0 + k1) / 2;
     6. radial return of the corrected S, committing eps_p and sigma_y (Eqs. 12-16).
+
+    ``times`` (a :class:`sphref.timing.PartTimes`) collects the time of each part.
     """
     p = particles
-    k0 = evaluate_rates(p, p.x, p.v, p.rho, p.S, settings, neighbours)
-    dt = min(time_step(p, k0, cfl), max_dt)
-    plastic = np.flatnonzero(p.plastic)
+    k0 = evaluate_rates(p, p.x, p.v, p.rho, p.S, settings, neighbours, times)
+    with times.part("time step and update"):
+        dt = min(time_step(p, k0, cfl), max_dt)
+        x_pred = p.x + dt * p.v
+        v_pred = p.v + dt * k0.dvdt
+        rho_pred = p.rho + dt * k0.drhodt
+        S_pred = p.S + dt * k0.dSdt
+    # particles that cannot yield (sigma_y = inf) need no return mapping; all of them when not skipping
+    plastic = np.flatnonzero(p.plastic) if settings.skip_inactive_physics else np.arange(p.n)
+    with times.part("plasticity, Eqs. (12)-(16)"):
+        if plastic.size:
+            S_pred[plastic] = radial_return(S_pred[plastic], p.sigma_y[plastic], p.G[plastic], p.H[plastic]).S
 
-    x_pred = p.x + dt * p.v
-    v_pred = p.v + dt * k0.dvdt
-    rho_pred = p.rho + dt * k0.drhodt
-    S_pred = p.S + dt * k0.dSdt
-    if plastic.size:
-        S_pred[plastic] = radial_return(S_pred[plastic], p.sigma_y[plastic], p.G[plastic], p.H[plastic]).S
+    k1 = evaluate_rates(p, x_pred, v_pred, rho_pred, S_pred, settings, neighbours, times)
 
-    k1 = evaluate_rates(p, x_pred, v_pred, rho_pred, S_pred, settings, neighbours)
-
-    p.x = p.x + 0.5 * dt * (p.v + v_pred)
-    p.v = p.v + 0.5 * dt * (k0.dvdt + k1.dvdt)
-    p.rho = p.rho + 0.5 * dt * (k0.drhodt + k1.drhodt)
-    S_trial = p.S + 0.5 * dt * (k0.dSdt + k1.dSdt)
+    with times.part("time step and update"):
+        p.x = p.x + 0.5 * dt * (p.v + v_pred)
+        p.v = p.v + 0.5 * dt * (k0.dvdt + k1.dvdt)
+        p.rho = p.rho + 0.5 * dt * (k0.drhodt + k1.drhodt)
+        S_trial = p.S + 0.5 * dt * (k0.dSdt + k1.dSdt)
     plastic_dissipation = np.zeros(p.n)
-    if plastic.size:
-        returned = radial_return(S_trial[plastic], p.sigma_y[plastic], p.G[plastic], p.H[plastic])
-        released = np.einsum("nij,nij->n", S_trial[plastic], S_trial[plastic]) - np.einsum(
-            "nij,nij->n", returned.S, returned.S
-        )
-        plastic_dissipation[plastic] = p.m[plastic] / p.rho[plastic] * released / (4.0 * p.G[plastic])
-        S_trial[plastic] = returned.S
-        p.eps_p[plastic] += returned.delta_eps_p  # Eq. (13)
-        p.sigma_y[plastic] = returned.sigma_y  # Eq. (14)
+    with times.part("plasticity, Eqs. (12)-(16)"):
+        if plastic.size:
+            returned = radial_return(S_trial[plastic], p.sigma_y[plastic], p.G[plastic], p.H[plastic])
+            released = np.einsum("nij,nij->n", S_trial[plastic], S_trial[plastic]) - np.einsum(
+                "nij,nij->n", returned.S, returned.S
+            )
+            plastic_dissipation[plastic] = p.m[plastic] / p.rho[plastic] * released / (4.0 * p.G[plastic])
+            S_trial[plastic] = returned.S
+            p.eps_p[plastic] += returned.delta_eps_p  # Eq. (13)
+            p.sigma_y[plastic] = returned.sigma_y  # Eq. (14)
     p.S = S_trial
     viscous_work = 0.5 * dt * (k0.viscous_power + k1.viscous_power)
     artificial_stress_work = 0.5 * dt * (k0.artificial_stress_power + k1.artificial_stress_power)

@@ -26,6 +26,7 @@ from tqdm import tqdm
 from sphref import diagnostics, io
 from sphref.kernel import SUPPORT_RADIUS_IN_H
 from sphref.plasticity import von_mises_stress
+from sphref.timing import PartTimes
 
 WORK_TERMS = ("plastic_work", "viscous_work", "artificial_stress_work", "hourglass_work")
 
@@ -434,6 +435,31 @@ class StepStatistics(Observer):
             "wall_time_s": self.wall_time,
             "us_per_particle_step": self.wall_time / max(run.step, 1) / run.particles.n * 1e6,
         }
+
+
+class PartTiming(Observer):
+    """The physics a run models and the wall time spent on each part of its steps.
+
+    The integrator adds to ``times`` (a :class:`sphref.timing.PartTimes`) as it steps; the summary
+    gives each part's seconds and share, largest first, beside :func:`sphref.integrator.active_physics`.
+    """
+
+    def __init__(self, active_physics):
+        self.active_physics = active_physics
+        self.times = PartTimes()
+
+    def state(self):
+        return {"seconds": dict(self.times.seconds)}
+
+    def restore(self, state):
+        self.times.seconds = dict(state["seconds"])
+
+    def summary(self, run):
+        total = sum(self.times.seconds.values())
+        parts = sorted(self.times.seconds.items(), key=lambda item: -item[1])
+        return {"active_physics": self.active_physics,
+                "time_per_part": {name: {"seconds": seconds, "share": seconds / total if total else 0.0}
+                                  for name, seconds in parts}}
 
 
 class ProgressBar(Observer):

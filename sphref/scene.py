@@ -86,6 +86,7 @@ class SimulationSettings:
     separation_hold: float = 1e-3  # time out of contact that counts as "for good" (s)
     neighbour_skin: float = 0.1  # Verlet-list skin in units of h; 0 searches afresh at every evaluation
     hourglass_coefficient: float = 1.0  # Ganzenmüller (2015) alpha, total-Lagrangian bodies only (README)
+    skip_inactive_physics: bool = True  # leave out terms identically zero here (integrator.active_physics)
     max_particles: float = 1e6  # larger scenes are refused before anything is allocated
     # health checks (sphref/health.py; limits from docs/modelling.md, decision 16)
     health_action: str = "warn"  # "warn" or "stop" on the energy, density-ratio, speed and broken-body checks

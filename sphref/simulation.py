@@ -11,7 +11,7 @@ from pathlib import Path
 
 from sphref import io, observers
 from sphref.health import Health, RunUnstable
-from sphref.integrator import RateSettings, improved_euler_step
+from sphref.integrator import RateSettings, active_physics, improved_euler_step
 from sphref.neighbours import NeighbourList
 from sphref.particles import build_particles
 
@@ -72,6 +72,7 @@ def run(scene, out_dir=None, progress=False, interruptible=False, resume=False, 
     integrity = observers.Integrity(p, sim.snapshot_interval)
     interruption = observers.Interruption(parent_pid) if interruptible else None
     state = observers.RunState(scene=scene, particles=p)
+    timing = observers.PartTiming(active_physics(p, settings))
 
     def run_state():
         return {"t": state.t, "step": state.step, "work": dict(state.work),
@@ -80,7 +81,7 @@ def run(scene, out_dir=None, progress=False, interruptible=False, resume=False, 
 
     watching = [*([interruption] if interruption else []), observers.FiniteState(), *([contact] if contact else []),
                 history, integrity, Health(p, sim, history, integrity), observers.Measures(p),
-                observers.StepStatistics(), observers.ProgressBar(sim.end_time, progress),
+                observers.StepStatistics(), timing, observers.ProgressBar(sim.end_time, progress),
                 observers.Snapshots(out_dir, sim.snapshot_interval, run_state)]  # last: it stores the others' state
     if resume:
         _restore(resumable(out_dir), state, neighbours, watching)
@@ -88,7 +89,8 @@ def run(scene, out_dir=None, progress=False, interruptible=False, resume=False, 
         observer.start(state)
     try:
         while state.t < sim.end_time * (1 - 1e-12) and not any(o.stop_requested(state) for o in watching):
-            state.advance(improved_euler_step(p, settings, sim.cfl, neighbours, max_dt=sim.end_time - state.t))
+            state.advance(improved_euler_step(p, settings, sim.cfl, neighbours, max_dt=sim.end_time - state.t,
+                                              times=timing.times))
             for observer in watching:
                 observer.after_step(state)
     except observers.RunFailed as failure:

@@ -449,7 +449,7 @@ def test_artificial_stress_weakens_the_pull_of_a_stretched_pair():
     sigma[:, 0, 0] = T  # uniaxial tension along the pair
     R = equations.artificial_stress(sigma, np.full(2, RHO0), eps, 2)
     term = equations.artificial_stress_pair_term(pairs, R, W_by_hand(DX), n)
-    np.testing.assert_allclose(term[:, :, 0], np.diag([-2 * eps * T / RHO0**2, 0.0]), rtol=1e-12)
+    np.testing.assert_allclose(term.value[:, :, 0], np.diag([-2 * eps * T / RHO0**2, 0.0]), rtol=1e-12)
     P = np.zeros(2)
     without = equations.acceleration(pairs, np.full(2, M), np.full(2, RHO0), sigma, P, np.zeros(1), np.zeros(2))
     with_as = equations.acceleration(pairs, np.full(2, M), np.full(2, RHO0), sigma, P, np.zeros(1), np.zeros(2), term)
@@ -461,7 +461,7 @@ def test_artificial_stress_weakens_the_pull_of_a_stretched_pair():
     far = find_pairs(x2, H, np.zeros(2, dtype=int))
     term_far = equations.artificial_stress_pair_term(far, R, W_by_hand(DX), n)
     f = W_by_hand(1.5 * DX) / W_by_hand(DX)
-    assert term_far[0, 0, 0] == pytest.approx(f**4 * -2 * eps * T / RHO0**2, rel=1e-12)
+    assert term_far.value[0, 0, 0] == pytest.approx(f**4 * -2 * eps * T / RHO0**2, rel=1e-12)
     # a cross-body pair never carries it
     cross = find_pairs(x, H, np.array([0, 1]))
     a_cross = equations.acceleration(cross, np.full(2, M), np.full(2, RHO0), sigma, P, np.zeros(1), np.zeros(2),

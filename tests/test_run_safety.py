@@ -167,7 +167,7 @@ def test_an_interrupted_run_resumes_bit_for_bit(in_tmp, capsys):
     capsys.readouterr()
     assert cli.main(["run", "--resume", "cut", "--quiet"]) == 0
     whole, resumed = (json.loads((in_tmp / name / "summary.json").read_text()) for name in ("whole", "cut"))
-    timing = {"wall_time_s", "us_per_particle_step"}
+    timing = {"wall_time_s", "us_per_particle_step", "time_per_part"}
     assert {k: v for k, v in resumed.items() if k not in timing} == {k: v for k, v in whole.items() if k not in timing}
     assert (in_tmp / "cut" / "history.csv").read_text() == (in_tmp / "whole" / "history.csv").read_text()
     snapshots = [io.list_snapshots(in_tmp / name / "snapshots") for name in ("whole", "cut")]

@@ -1,0 +1,89 @@
+"""Each run models only the physics its scene needs, reports it, and times each part of its steps.
+
+Leaving out a term that is identically zero (``simulation.skip_inactive_physics``, on by default)
+must change no result beyond round-off: each case runs with it on and off and compares the states.
+"""
+
+import numpy as np
+import pytest
+
+from sphref.scene import load_scene
+from sphref.simulation import run
+
+COARSE = ["simulation.resolution=0.02"]
+FIELDS = ("x", "v", "rho", "S", "eps_p", "sigma_y")
+
+
+def _final_states(scene_name, overrides):
+    states = {}
+    for skip in (True, False):
+        scene = load_scene(scene_name, [*COARSE, *overrides, f"simulation.skip_inactive_physics={str(skip).lower()}"])
+        states[skip] = run(scene)
+    return states[True], states[False]
+
+
+@pytest.mark.parametrize("scene_name, overrides", [
+    ("plastic-projectile", ["simulation.end_time=0.004"]),  # in contact: plasticity, tension, TL wall
+    ("plastic-wall", ["simulation.end_time=0.004"]),  # elastic projectile, plastic updated-Lagrangian wall
+    ("plastic-projectile", ["simulation.end_time=0.001", "simulation.alpha=0", "simulation.beta=0"]),  # no viscosity
+], ids=["plastic-projectile", "plastic-wall", "no-viscosity"])
+def test_leaving_out_zero_terms_changes_no_result(scene_name, overrides):
+    skipping, computing_all = _final_states(scene_name, overrides)
+    for name in FIELDS:
+        a, b = getattr(skipping.particles, name), getattr(computing_all.particles, name)
+        finite = np.isfinite(b)
+        np.testing.assert_array_equal(np.isfinite(a), finite, err_msg=name)
+        scale = max(float(np.max(np.abs(b[finite]), initial=0.0)), 1e-300)
+        assert np.max(np.abs(a[finite] - b[finite]), initial=0.0) <= 1e-12 * scale, name
+    for term in ("viscous_work", "artificial_stress_work", "plastic_work"):
+        assert skipping.summary["energy"][term] == pytest.approx(computing_all.summary["energy"][term],
+                                                                 rel=1e-10, abs=1e-9), term
+
+
+def test_the_artificial_stress_is_left_out_only_where_nothing_is_in_tension():
+    # in contact at 4 ms some particles are in tension and most pairs are not: the subset must be
+    # smaller than all pairs but give the same accelerations (the test above)
+    from sphref.equations import artificial_stress, artificial_stress_pair_term, pressure, stress_tensor
+    from sphref.integrator import RateSettings
+    from sphref.neighbours import NeighbourList
+
+    scene = load_scene("plastic-projectile", [*COARSE, "simulation.end_time=0.004"])
+    p = run(scene).particles
+    settings = RateSettings.from_scene(scene.simulation, p)
+    pairs = NeighbourList.for_particles(p, skin=0.0).pairs(p.x)
+    sigma = stress_tensor(pressure(p.rho, p.rho0, p.c0), p.S)
+    R = artificial_stress(sigma, p.rho, settings.artificial_stress_epsilon, p.dim)
+    subset = artificial_stress_pair_term(pairs, R, settings.W_dx, 4.0, only_where_tensile=True)
+    everywhere = artificial_stress_pair_term(pairs, R, settings.W_dx, 4.0, only_where_tensile=False)
+    assert 0 < len(subset.where) < len(pairs.i)
+    expected = np.zeros_like(everywhere.value)
+    expected[:, :, subset.where] = subset.value
+    np.testing.assert_array_equal(expected, everywhere.value)
+
+
+def test_the_summary_lists_the_active_physics():
+    plastic_projectile = run(load_scene("plastic-projectile", [*COARSE, "simulation.end_time=1e-4"])).summary
+    assert plastic_projectile["active_physics"] == {
+        "plasticity": ["projectile"], "contact": True, "artificial_viscosity": True, "artificial_stress": True,
+        "gravity": False, "total_lagrangian": ["wall"], "skip_inactive_physics": True}
+    alone = load_scene("plastic-wall", [*COARSE, "simulation.end_time=1e-4", "simulation.projectile=\"\"",
+                                        "simulation.gravity=[0.0, -9.81]", "simulation.alpha=0", "simulation.beta=0",
+                                        "simulation.artificial_stress=false"])
+    del alone.bodies["projectile"]
+    physics = run(alone).summary["active_physics"]
+    assert physics == {"plasticity": ["wall"], "contact": False, "artificial_viscosity": False,
+                       "artificial_stress": False, "gravity": True, "total_lagrangian": [],
+                       "skip_inactive_physics": True}
+
+
+def test_the_summary_times_each_part_of_the_step():
+    summary = run(load_scene("plastic-projectile", [*COARSE, "simulation.end_time=0.002"])).summary
+    parts = summary["time_per_part"]
+    assert {"neighbour search", "momentum, Eq. (6)", "continuity, Eq. (3)", "stress rate, Eqs. (7)-(9)",
+            "plasticity, Eqs. (12)-(16)", "total-Lagrangian bodies", "artificial stress",
+            "time step and update"} <= set(parts)
+    assert sum(part["share"] for part in parts.values()) == pytest.approx(1.0)
+    seconds = [part["seconds"] for part in parts.values()]
+    assert seconds == sorted(seconds, reverse=True)
+    # the parts are the steps' time, less only the observers' own work
+    assert 0.5 * summary["wall_time_s"] < sum(seconds) <= summary["wall_time_s"]

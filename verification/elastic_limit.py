@@ -27,7 +27,7 @@ from sphref.simulation import run as run_scene
 from verification.record import (CheckResult, Stopwatch, markdown_table, new_figure, observed_order, save_figure)
 
 CHECK = "3. Elastic limit"
-MATERIAL = Material(density=7850.0, bulk_modulus=1.22e10, shear_modulus=2.67e9)  # Table 1 wall, DESIGN item 1
+MATERIAL = Material(density=7850.0, bulk_modulus=1.22e10, shear_modulus=2.67e9)  # Table 1 wall; density: docs/modelling.md, decision 1
 BAR_LENGTH = 0.2  # L (m)
 BAR_HEIGHT = 0.02  # m: L / height = 10, a slender bar, so 1-D theory applies (lateral inertia ~ (h/L)^2)
 IMPACT_SPEED = 10.0  # v0 (m/s): peak strain v0 / (2c) ~ 0.5 %, linear

@@ -38,7 +38,7 @@ from verification.record import (CheckResult, Stopwatch, markdown_table, new_fig
                                  richardson_order, save_figure)
 
 CHECK = "2. Wave speed"
-MATERIAL = Material(density=7850.0, bulk_modulus=1.22e10, shear_modulus=2.67e9)  # Table 1 wall, DESIGN item 1
+MATERIAL = Material(density=7850.0, bulk_modulus=1.22e10, shear_modulus=2.67e9)  # Table 1 wall; density: docs/modelling.md, decision 1
 PULSE_WIDTH = 0.02  # standard deviation of the Gaussian velocity pulse (m)
 PULSE_AMPLITUDE = 1.0  # m/s: strain ~ 1e-3, far inside the linear range
 PULSE_START = 0.1  # initial centre of the pulse (m from the column's left end)

@@ -81,18 +81,6 @@ def _scratch_directory(out_dir, overwrite):
     return scratch
 
 
-def _install(scratch, out_dir):
-    """Put the finished (or stopped) run in place of whatever ``out_dir`` held, by renames."""
-    if out_dir.exists():
-        old = out_dir.with_name(out_dir.name + ".old")
-        shutil.rmtree(old, ignore_errors=True)
-        os.replace(out_dir, old)
-        os.replace(scratch, out_dir)
-        shutil.rmtree(old)
-    else:
-        os.replace(scratch, out_dir)
-
-
 def _resume_directory(args):
     """The scene and a copy (hard links) of the interrupted run in ``--resume DIR`` to continue in."""
     if args.scene or args.set or args.out or args.overwrite:
@@ -146,7 +134,7 @@ def command_run(args):
     title = _figure_title(scene)
     plot.plot_snapshots(snapshots, scene.simulation.resolution, scratch / "frames.png", title=title)
     plot.plot_plastic_strain_history(history, body_names, scratch / "plastic_strain.png", title=title)
-    _install(scratch, out_dir)
+    io.install_directory(scratch, out_dir)
     for warning in summary["warnings"]:  # from the health checks (sphref/health.py)
         say(f"warning: {warning}")
     if failure:

@@ -8,6 +8,7 @@ import csv
 import json
 import os
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,20 @@ def write_atomic(path, text):
     temporary = path.with_name(path.name + ".tmp")
     temporary.write_text(text)
     os.replace(temporary, path)
+
+
+def install_directory(new, target):
+    """Put the directory ``new`` in place of whatever ``target`` held (if anything), by renames, so that
+    ``target`` always holds either the old contents or the new ones, whole."""
+    new, target = Path(new), Path(target)
+    if target.exists():
+        old = target.with_name(target.name + ".old")
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(target, old)
+        os.replace(new, target)
+        shutil.rmtree(old)
+    else:
+        os.replace(new, target)
 
 
 def save_figure(fig, path):

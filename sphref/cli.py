@@ -1,4 +1,4 @@
-"""The ``sphref`` command: ``run``, ``scenes``, ``sweep`` and ``verify``.
+"""The ``sphref`` command: ``run``, ``scenes``, ``sweep``, ``verify`` and ``export``.
 
 Exit status: 0 on success, 2 for bad input (with a one-line error naming the problem), 3 when a run
 stops because a non-finite value appeared or a health check stopped it (its files up to then are
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sphref import io, plot
+from sphref import io, plot, vtk
 from sphref.integrator import RateSettings
 from sphref.particles import build_particles
 from sphref.scene import BUILTIN_SCENES, SceneError, builtin_scene_text, load_scene
@@ -110,6 +110,10 @@ def _figure_title(scene):
 
 
 def command_run(args):
+    # A resumed run that had a VTK export gets it rewritten, or it would stop short of the run's end.
+    write_vtk = args.vtk or bool(args.resume and (Path(args.resume) / "vtk").is_dir())
+    if write_vtk:
+        vtk.require_meshio()  # before the run, not after it
     if args.resume:
         scene, out_dir, scratch = _resume_directory(args)
     else:
@@ -135,6 +139,8 @@ def command_run(args):
     plot.plot_snapshots(snapshots, scene.simulation.resolution, scratch / "frames.png", title=title)
     plot.plot_plastic_strain_history(history, body_names, scratch / "plastic_strain.png", title=title)
     io.install_directory(scratch, out_dir)
+    if write_vtk:
+        vtk.export_run(out_dir, overwrite=True)
     for warning in summary["warnings"]:  # from the health checks (sphref/health.py)
         say(f"warning: {warning}")
     if failure:
@@ -145,6 +151,8 @@ def command_run(args):
             f"files written up to then are in {out_dir}/")
         return 128 + signal.Signals[summary["interrupted_by"]].value
     _print_summary(summary, out_dir)
+    if write_vtk:
+        print(f"  wrote {out_dir}/vtk/: one .vtu file per snapshot and {vtk.COLLECTION_NAME} (open it in ParaView)")
     return 0
 
 
@@ -194,6 +202,12 @@ def command_sweep(args):
     return 0
 
 
+def command_export(args):
+    collection, n_snapshots = vtk.export_run(args.run_dir, args.out, overwrite=args.overwrite)
+    print(f"wrote {collection.parent}/: {n_snapshots} .vtu files and {collection.name} (open it in ParaView)")
+    return 0
+
+
 def command_verify(args):
     from verification.runner import run_checks  # the verification suite is a separate top-level package
 
@@ -225,6 +239,8 @@ def build_parser():
                             help="replace the run in --out once the new one ends (without it, an existing run is refused)")
     run_parser.add_argument("--resume", metavar="DIR",
                             help="continue the interrupted run in DIR from its last snapshot, exactly")
+    run_parser.add_argument("--vtk", action="store_true",
+                            help="also write every snapshot for ParaView to OUT/vtk/ (needs meshio: pip install 'sphref[vtk]')")
     run_parser.set_defaults(handler=command_run)
 
     scenes_parser = commands.add_parser("scenes", help="list the built-in scenes")
@@ -247,6 +263,14 @@ def build_parser():
     verify_parser.set_defaults(mode="quick")
     verify_parser.add_argument("--out", default="verification-report", help="report directory")
     verify_parser.set_defaults(handler=command_verify)
+
+    export_parser = commands.add_parser("export", help="write the snapshots of a finished run for ParaView")
+    export_parser.add_argument("run_dir", metavar="RUN_DIR", help="a run directory (as written by `sphref run`)")
+    export_parser.add_argument("--format", required=True, choices=["vtu"],
+                               help="vtu: one VTK point cloud per snapshot and a .pvd time series")
+    export_parser.add_argument("--out", help="output directory (default RUN_DIR/vtk)")
+    export_parser.add_argument("--overwrite", action="store_true", help="replace an existing export in --out")
+    export_parser.set_defaults(handler=command_export)
     return parser
 
 
@@ -255,7 +279,7 @@ def main(argv=None):
     try:
         with np.errstate(all="ignore"):  # an overflow on the way to a NaN: the health checks say it in one line
             return args.handler(args)
-    except (SceneError, OutputError, ResumeError) as error:
+    except (SceneError, OutputError, ResumeError, vtk.ExportError) as error:
         say(f"error: {error}")
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (`sphref scenes | head`): nothing more to say

@@ -7,31 +7,108 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+from matplotlib.collections import PolyCollection  # noqa: E402
+from scipy.spatial import Voronoi, cKDTree  # noqa: E402
 
 from sphref import io  # noqa: E402
 
 STRAIN_COLOURMAP = "viridis"
 
 
-def _particle_squares(x, dx, values, norm, ax):
-    """Draw each particle as a square of side dx, so a body reads as solid material."""
-    squares = [Rectangle((px - dx / 2, py - dx / 2), dx, dx) for px, py in x[:, :2]]
-    collection = PatchCollection(squares, cmap=STRAIN_COLOURMAP, norm=norm, linewidth=0)
+def _counter_clockwise(vertices, centre):
+    """The vertices of a convex polygon that contains ``centre``, ordered anticlockwise about it."""
+    return vertices[np.argsort(np.arctan2(vertices[:, 1] - centre[1], vertices[:, 0] - centre[0]))]
+
+
+def _cut(polygon, centre, direction, reach):
+    """The part of a convex polygon that lies within ``reach`` of ``centre`` along the unit vector
+    ``direction`` (one step of Sutherland and Hodgman's clipping)."""
+    beyond = (polygon - centre) @ direction - reach  # > 0: on the far side of the cut
+    following, beyond_following = np.roll(polygon, -1, axis=0), np.roll(beyond, -1)
+    crossing = (beyond > 0) != (beyond_following > 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fraction = np.where(crossing, beyond / (beyond - beyond_following), 0.0)
+    candidates = np.stack([polygon, polygon + fraction[:, None] * (following - polygon)], axis=1)
+    return candidates[np.column_stack([beyond <= 0, crossing])]
+
+
+DISC_DIRECTIONS = np.column_stack([np.cos(np.arange(24) * np.pi / 12), np.sin(np.arange(24) * np.pi / 12)])
+
+
+def particle_cells(x, body, dx):
+    """The polygon each particle of a 2-D snapshot is drawn as: its Voronoi cell among the particles of
+    its body, cut where the body ends, so that a body is drawn as solid material however it deforms.
+
+    A flattened body's particles are not on a square lattice: the material is nearly incompressible
+    (the density stays within a few per cent of rho0), so where rows are squeezed together along one
+    axis they are pulled apart along the other at the same volume per particle. Squares of one size,
+    even of each particle's current volume, then overlap along one axis and leave white streaks along
+    the other that look like cracks. The Voronoi cells of a body (each the region nearer its particle
+    than to any other of the body) fill it without gap or overlap.
+
+    Where the body ends (a free surface, or a gap between two of its pieces) a cell would reach on into
+    the empty space. There the mirror image of a neighbour through the particle lands in empty space
+    (no other particle within their spacing, nor within dx), and the cell is cut half their spacing
+    out, where the mirror image's cell would begin: on an undeformed surface that leaves exactly the
+    square of side dx, and a body come apart (pieces more than 2h = 3 dx apart) shows its gap. No cell
+    reaches much farther than dx from its particle, which bounds the cells of particles with few neighbours.
+    """
+    cells = [None] * len(x)
+    for number in np.unique(body):
+        members = np.flatnonzero(body == number)
+        points = x[members]
+        # four far corners put every particle inside the hull, so that every cell is bounded
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        margin = float(np.max(hi - lo)) + 10 * dx
+        corners = np.array([[lo[0] - margin, lo[1] - margin], [hi[0] + margin, lo[1] - margin],
+                            [hi[0] + margin, hi[1] + margin], [lo[0] - margin, hi[1] + margin]])
+        voronoi = Voronoi(np.vstack([points, corners]))
+        pairs = voronoi.ridge_points[(voronoi.ridge_points < len(points)).all(axis=1)]
+        particle, neighbour = np.concatenate([pairs, pairs[:, ::-1]]).T  # each pair of adjacent cells, both ways
+        away = points[particle] - points[neighbour]
+        spacing = np.linalg.norm(away, axis=1)
+        # from each neighbour's mirror image through the particle to the nearest other particle
+        distance, nearest = cKDTree(points).query(points[particle] + away, k=2)
+        mirror_gap = np.where(nearest[:, 0] == particle, distance[:, 1], distance[:, 0])
+        ends = (mirror_gap > np.maximum(spacing, dx)) & (spacing > 0)
+        order = np.argsort(particle[ends], kind="stable")
+        cut_particle, cut_away, cut_spacing = particle[ends][order], away[ends][order], spacing[ends][order]
+        first = np.searchsorted(cut_particle, np.arange(len(points) + 1))
+        for k, (index, centre) in enumerate(zip(members, points)):
+            cell = _counter_clockwise(voronoi.vertices[voronoi.regions[voronoi.point_region[k]]], centre)
+            cuts = slice(first[k], first[k + 1])
+            for direction, spacing_k in zip(cut_away[cuts], cut_spacing[cuts]):
+                cell = _cut(cell, centre, direction / spacing_k, 0.5 * spacing_k)
+            if np.max(np.linalg.norm(cell - centre, axis=1), initial=0.0) > dx:
+                for direction in DISC_DIRECTIONS:
+                    cell = _cut(cell, centre, direction, dx)
+            cells[index] = cell
+    return cells
+
+
+def _particle_patches(x, body, dx, values, norm, ax):
+    """Draw the particles shaded by ``values``: in 2-D their :func:`particle_cells`; in 3-D, seen along
+    z through every layer, squares of side dx."""
+    if x.shape[1] == 2:
+        shapes = particle_cells(x, body, dx)
+    else:
+        corners = 0.5 * dx * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+        shapes = [centre + corners for centre in x[:, :2]]
+    # without antialiasing, cells that share an edge leave no hairline seam between them
+    collection = PolyCollection(shapes, cmap=STRAIN_COLOURMAP, norm=norm, linewidths=0, antialiaseds=False)
     collection.set_array(values)
     ax.add_collection(collection)
     return collection
 
 
 def _draw_strain_panels(panels, dx, path, figsize, title, sharey=False):
-    """One panel per (x, eps_p, (xlim, ylim), label), all on one plastic-strain colour scale."""
-    strain_max = max(float(np.max(strain, initial=0.0)) for _, strain, _, _ in panels)
+    """One panel per (x, body, eps_p, (xlim, ylim), label), all on one plastic-strain colour scale."""
+    strain_max = max(float(np.max(strain, initial=0.0)) for _, _, strain, _, _ in panels)
     norm = matplotlib.colors.Normalize(vmin=0.0, vmax=strain_max if strain_max > 0 else 1.0)
     fig, axes = plt.subplots(1, len(panels), figsize=figsize, sharey=sharey, constrained_layout=True)
     axes = np.atleast_1d(axes)
-    for ax, (x, strain, (xlim, ylim), label) in zip(axes, panels):
-        collection = _particle_squares(x, dx, strain, norm, ax)
+    for ax, (x, body, strain, (xlim, ylim), label) in zip(axes, panels):
+        collection = _particle_patches(x, body, dx, strain, norm, ax)
         ax.set_xlim(*xlim)
         ax.set_ylim(*ylim)
         ax.set_aspect("equal")
@@ -60,7 +137,7 @@ def plot_snapshots(snapshots, dx, path, title="", n_frames=6, focus=None):
         all_x = np.concatenate([f["x"][f["body"] == names.index(focus)] for f in frames])
     lo, hi = all_x.min(axis=0) - dx, all_x.max(axis=0) + dx
     limits = ((lo[0], hi[0]), (lo[1], hi[1]))
-    panels = [(f["x"], f["eps_p"], limits, f"t = {float(f['time']) * 1e3:.1f} ms") for f in frames]
+    panels = [(f["x"], f["body"], f["eps_p"], limits, f"t = {float(f['time']) * 1e3:.1f} ms") for f in frames]
     aspect = (hi[1] - lo[1]) / (hi[0] - lo[0])
     figsize = (2.2 * len(frames) + 1.2, min(2.2 * aspect, 7) + 0.8)
     _draw_strain_panels(panels, dx, path, figsize, title, sharey=True)
@@ -157,11 +234,11 @@ def plot_final_shapes(snapshots, labels, dx, path, body=None, title=""):
     for snapshot in snapshots:
         names = [str(n) for n in snapshot["body_names"]]
         mask = np.ones(len(snapshot["x"]), bool) if body is None else snapshot["body"] == names.index(body)
-        shapes.append((snapshot["x"][mask], snapshot["eps_p"][mask]))
-    half_span = max(float(np.ptp(x, axis=0).max()) for x, _ in shapes) / 2 + dx
+        shapes.append((snapshot["x"][mask], snapshot["body"][mask], snapshot["eps_p"][mask]))
+    half_span = max(float(np.ptp(x, axis=0).max()) for x, _, _ in shapes) / 2 + dx
     panels = []
-    for (x, strain), label in zip(shapes, labels):
+    for (x, body_of, strain), label in zip(shapes, labels):
         centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
         limits = ((centre[0] - half_span, centre[0] + half_span), (centre[1] - half_span, centre[1] + half_span))
-        panels.append((x, strain, limits, label))
+        panels.append((x, body_of, strain, limits, label))
     _draw_strain_panels(panels, dx, path, (2.6 * len(panels) + 1.2, 3.4), title)

@@ -1,0 +1,122 @@
+"""How figures draw particles (sphref/plot.py): a body reads as solid material however it deforms, and
+a body that has come apart shows its gap.
+
+Each test builds a small lattice by hand, deforms it, and checks the polygons
+:func:`sphref.plot.particle_cells` returns for it.
+"""
+
+import numpy as np
+import pytest
+
+from helpers import lattice
+from sphref import plot
+
+DX = 0.01
+
+
+def area(polygon):
+    """Area of a polygon whose vertices run anticlockwise (the shoelace formula)."""
+    x, y = polygon[:, 0], polygon[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def one_body(x):
+    return np.zeros(len(x), dtype=int)
+
+
+def assert_is_rectangle(polygon, centre, half_sides):
+    """``polygon`` is the axis-aligned rectangle of half-sides ``half_sides`` about ``centre``."""
+    lo, hi = polygon.min(axis=0), polygon.max(axis=0)
+    np.testing.assert_allclose(lo, centre - half_sides, atol=1e-12)
+    np.testing.assert_allclose(hi, centre + half_sides, atol=1e-12)
+    assert area(polygon) == pytest.approx(4 * half_sides[0] * half_sides[1], rel=1e-9)
+
+
+def test_an_undeformed_body_is_drawn_as_its_squares_of_side_dx():
+    x = lattice((6, 4), DX)
+    for centre, cell in zip(x, plot.particle_cells(x, one_body(x), DX)):
+        assert_is_rectangle(cell, centre, np.array([DX / 2, DX / 2]))
+
+
+def test_rows_squeezed_together_and_pulled_apart_are_drawn_without_gaps():
+    # the flattened projectile: the same volume per particle, rows 0.6 dx apart along x and dx / 0.6
+    # along y. Squares of side dx would overlap along x and leave streaks 0.67 dx wide along y.
+    squeeze = np.array([0.6, 1 / 0.6])
+    x = lattice((8, 5), DX) * squeeze
+    cells = plot.particle_cells(x, one_body(x), DX)
+    for centre, cell in zip(x, cells):
+        assert_is_rectangle(cell, centre, squeeze * DX / 2)
+    # so the cells, which never overlap, cover the body's whole outline
+    outline = (8 * 0.6 * DX) * (5 * DX / 0.6)
+    assert sum(area(cell) for cell in cells) == pytest.approx(outline, rel=1e-9)
+
+
+def test_a_rotated_body_is_drawn_as_its_rotated_squares():
+    angle = np.radians(30.0)
+    rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    x = lattice((5, 5), DX) @ rotation.T
+    for centre, cell in zip(x, plot.particle_cells(x, one_body(x), DX)):
+        assert area(cell) == pytest.approx(DX**2, rel=1e-9)
+        np.testing.assert_allclose(np.linalg.norm(cell - centre, axis=1), DX / np.sqrt(2), rtol=1e-9)
+
+
+def test_a_body_come_apart_shows_its_gap():
+    # two pieces of one body whose facing rows are 3 dx apart (2h: they no longer interact)
+    left = lattice((4, 6), DX)
+    right = left + np.array([4 * DX + 2 * DX, 0.0])
+    x = np.vstack([left, right])
+    cells = plot.particle_cells(x, one_body(x), DX)
+    left_edge, right_edge = left[:, 0].max() + DX / 2, right[:, 0].min() - DX / 2
+    assert right_edge - left_edge == pytest.approx(2 * DX)
+    for k, cell in enumerate(cells):
+        if k < len(left):
+            assert cell[:, 0].max() <= left_edge + 1e-12
+        else:
+            assert cell[:, 0].min() >= right_edge - 1e-12
+
+
+def test_bodies_in_contact_are_drawn_each_to_its_own_surface():
+    # a projectile's face one dx from a wall's: neither body's cells reach into the other's
+    wall = lattice((2, 6), DX)
+    block = lattice((3, 2), DX) + np.array([2.5 * DX, 0.0])
+    x = np.vstack([wall, block])
+    body = np.repeat([0, 1], [len(wall), len(block)])
+    for centre, cell in zip(x, plot.particle_cells(x, body, DX)):
+        assert_is_rectangle(cell, centre, np.array([DX / 2, DX / 2]))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_a_particle_with_few_neighbours_stays_within_about_dx(n):
+    x = np.column_stack([np.arange(n) * DX, np.zeros(n)])
+    for centre, cell in zip(x, plot.particle_cells(x, one_body(x), DX)):
+        assert np.linalg.norm(cell - centre, axis=1).max() <= DX / np.cos(np.pi / 24) + 1e-12
+        assert area(cell) > 0
+
+
+def test_figures_draw_the_cells(tmp_path, monkeypatch):
+    x = lattice((8, 5), DX) * np.array([0.6, 1 / 0.6])
+    snapshot = {"x": x, "body": one_body(x), "eps_p": np.linspace(0, 1, len(x)), "time": np.array(0.0),
+                "body_names": np.array(["block"])}
+    drawn = []
+    draw = plot._particle_patches
+
+    def recording_draw(*args):
+        collection = draw(*args)
+        drawn.append([path.vertices for path in collection.get_paths()])
+        return collection
+
+    monkeypatch.setattr(plot, "_particle_patches", recording_draw)
+    plot.plot_snapshots([snapshot], DX, tmp_path / "frames.png")
+    cells = plot.particle_cells(x, one_body(x), DX)
+    assert len(drawn) == 1 and len(drawn[0]) == len(cells)
+    for vertices, cell in zip(drawn[0], cells):
+        np.testing.assert_allclose(vertices[: len(cell)], cell)  # a path may repeat its first vertex to close
+    assert (tmp_path / "frames.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_3d_body_is_drawn_as_squares_seen_along_z(tmp_path):
+    x = lattice((3, 3, 2), DX)
+    snapshot = {"x": x, "body": one_body(x), "eps_p": np.zeros(len(x)), "time": np.array(0.0),
+                "body_names": np.array(["cube"])}
+    plot.plot_snapshots([snapshot], DX, tmp_path / "frames.png")
+    assert (tmp_path / "frames.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

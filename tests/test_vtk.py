@@ -5,8 +5,14 @@ One run (the 20 mm lattice, 184 particles, into contact at 0.73 ms and on to 2 m
 stresses and plastic strains are not zero) serves every test that only reads.
 """
 
+import json
+import os
+import signal
+import subprocess
 import sys
+import time
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -174,3 +180,29 @@ def test_without_meshio_the_error_is_one_line_and_nothing_is_written(tiny_run, m
     assert cli.main(["run", "plastic-projectile", *TINY, "--out", str(out), "--quiet", "--vtk"]) == 2
     assert one_error_line(capsys) == f"sphref: error: {MESHIO_MISSING}"
     assert not out.exists() and not out.with_name("never.running").exists()  # refused before the run
+
+
+def test_a_resumed_run_rewrites_its_export_to_its_end(in_tmp, capsys):
+    meshio_or_skip()
+    scene = ["--set", "simulation.resolution=0.02", "--set", "simulation.end_time=0.004",
+             "--set", "simulation.snapshot_interval=2e-4", "--quiet"]
+    checkout = str(Path(cli.__file__).resolve().parents[1])
+    process = subprocess.Popen([sys.executable, "-m", "sphref.cli", "run", "plastic-projectile", *scene, "--vtk",
+                                "--out", "cut"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, "PYTHONPATH": checkout})
+    deadline = time.monotonic() + 120
+    while len(io.list_snapshots(in_tmp / "cut.running" / "snapshots")) < 5:
+        assert process.poll() is None and time.monotonic() < deadline, process.communicate()
+        time.sleep(0.05)
+    process.send_signal(signal.SIGINT)
+    process.communicate(timeout=120)
+    assert process.returncode == 130
+    assert json.loads((in_tmp / "cut" / "summary.json").read_text())["status"] == "interrupted"
+    interrupted = collection_entries(in_tmp / "cut" / "vtk" / COLLECTION_NAME)
+    assert len(interrupted) == len(io.list_snapshots(in_tmp / "cut" / "snapshots")) < 21
+
+    assert cli.main(["run", "--resume", "cut", "--quiet"]) == 0  # no --vtk: the run's export is kept up to date
+    resumed = collection_entries(in_tmp / "cut" / "vtk" / COLLECTION_NAME)
+    assert len(resumed) == len(io.list_snapshots(in_tmp / "cut" / "snapshots")) == 21
+    assert resumed[: len(interrupted)] == interrupted
+    assert resumed[-1][0] == pytest.approx(0.004)

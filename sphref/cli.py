@@ -240,7 +240,8 @@ def build_parser():
     run_parser.add_argument("--resume", metavar="DIR",
                             help="continue the interrupted run in DIR from its last snapshot, exactly")
     run_parser.add_argument("--vtk", action="store_true",
-                            help="also write every snapshot for ParaView to OUT/vtk/ (needs meshio: pip install 'sphref[vtk]')")
+                            help="also write every snapshot for ParaView to OUT/vtk/ (needs meshio: "
+                                 "pip install 'sphref[vtk]')")
     run_parser.set_defaults(handler=command_run)
 
     scenes_parser = commands.add_parser("scenes", help="list the built-in scenes")
@@ -264,7 +265,7 @@ def build_parser():
     verify_parser.add_argument("--out", default="verification-report", help="report directory")
     verify_parser.set_defaults(handler=command_verify)
 
-    export_parser = commands.add_parser("export", help="write the snapshots of a finished run for ParaView")
+    export_parser = commands.add_parser("export", help="write the snapshots of a run for ParaView")
     export_parser.add_argument("run_dir", metavar="RUN_DIR", help="a run directory (as written by `sphref run`)")
     export_parser.add_argument("--format", required=True, choices=["vtu"],
                                help="vtu: one VTK point cloud per snapshot and a .pvd time series")

@@ -32,7 +32,8 @@ def repository_files():
                                 cwd=ROOT, capture_output=True, check=True).stdout
         return [Path(name) for name in listed.decode().split("\0") if name and (ROOT / name).is_file()]
     return [path.relative_to(ROOT) for path in ROOT.rglob("*") if path.is_file()
-            and not any(part in NOT_THE_REPOSITORY or part.endswith(".egg-info") for part in path.relative_to(ROOT).parts)]
+            and not any(part in NOT_THE_REPOSITORY or part.endswith(".egg-info")
+                        for part in path.relative_to(ROOT).parts)]
 
 
 def text_of(path):

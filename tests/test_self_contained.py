@@ -14,7 +14,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTSIDE_REFERENCES = re.compile(
-    r"DESIGN\.md|STYLE\.md"  # documents that are not in the repository
+    r"DESIGN\.md|STYLE\.md|\bDESIGN item"  # documents that are not in the repository, by name or item
     r"|\.\./shared"  # a directory beside the checkout
     r"|\bissues?\s*#?\s*\d+"  # "issue 12", "issue #12", "issues #3"
     r"|/(?:issues|pull)/\d+",  # a link to an issue or a pull request
@@ -54,7 +54,7 @@ def outside_references(text):
 
 
 def test_the_patterns_find_what_they_are_for():
-    for reference in ("see DESIGN.md", "as STYLE.md says", "in ../shared/notes", "fixes issue 12",
+    for reference in ("see DESIGN.md", "Table 1 wall, DESIGN item 1", "as STYLE.md says", "in ../shared/notes", "fixes issue 12",
                       "see Issue #7", "github.com/owner/repo/issues/3", "merged in /pull/41"):
         assert outside_references(reference), reference
     for innocent in ("decision 14 of docs/modelling.md", "no issue here", "issues with the clamp", "pull 3 rows"):

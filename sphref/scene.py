@@ -9,6 +9,8 @@ The format, with every key optional except where marked::
     [simulation]
     dimension = 2              # 2: plane strain, 3: full 3-D
     resolution = 0.01          # particle spacing dx (m)
+    accuracy = "standard"      # optional: "draft", "standard" or "reference" fills in resolution and the
+                               # other numerical keys not given here (sphref/accuracy.py)
     ...
 
     [materials.steel]          # any name
@@ -45,6 +47,7 @@ from pathlib import Path
 
 import tomli_w
 
+from sphref import accuracy
 from sphref.material import Material, MaterialError
 
 
@@ -284,7 +287,14 @@ def scene_from_dict(raw):
     for key in raw:
         if key not in known:
             raise SceneError(f"unknown key '{key}' (known: {', '.join(sorted(known))})")
-    sim = _build(SimulationSettings, raw.get("simulation", {}), "simulation")
+    simulation_table = raw.get("simulation", {})
+    if isinstance(simulation_table, dict):
+        try:
+            bodies_table = raw.get("bodies", {})
+            simulation_table = accuracy.expand(simulation_table, bodies_table if isinstance(bodies_table, dict) else {})
+        except accuracy.AccuracyError as error:
+            raise SceneError(str(error)) from None
+    sim = _build(SimulationSettings, simulation_table, "simulation")
     _validate_simulation(sim)
     materials = {}
     for name, table in _table(raw, "materials").items():

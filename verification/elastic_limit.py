@@ -79,14 +79,15 @@ def _scene_runs(mode):
     return run_scene(scene_from_dict(elastic)), run_scene(scene_from_dict(huge))
 
 
-def bar_collision(dx):
+def bar_collision(dx, **simulation):
+    """Two elastic bars end-on at IMPACT_SPEED; ``simulation`` holds further [simulation] keys."""
     c = bar_speed()
     T = 2.0 * BAR_LENGTH / c
     m = MATERIAL
     raw = {
         "name": "elastic-bars",
         "simulation": {"dimension": 2, "resolution": dx, "end_time": BAR_END * T, "output_interval": T / 200,
-                       "snapshot_interval": 1.0, "projectile": "striker"},
+                       "snapshot_interval": 1.0, "projectile": "striker"} | simulation,
         "materials": {"steel": {"density": m.density, "bulk_modulus": m.bulk_modulus, "shear_modulus": m.shear_modulus}},
         "bodies": {  # faces touching at x = 0: the end particles are dx apart, as inside a bar
             "striker": {"material": "steel", "size": [BAR_LENGTH, BAR_HEIGHT], "centre": [-0.5 * BAR_LENGTH, 0.0],

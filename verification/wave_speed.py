@@ -79,12 +79,12 @@ def wave_speeds(material=MATERIAL):
     return {"longitudinal": material.longitudinal_wave_speed, "shear": material.shear_wave_speed}
 
 
-def _column(dx, length, alpha, beta, artificial_stress):
+def _column(dx, length, alpha, beta, artificial_stress, simulation):
     m = MATERIAL
     raw = {
         "name": "periodic-column",
         "simulation": {"dimension": 2, "resolution": dx, "alpha": alpha, "beta": beta,
-                       "artificial_stress": artificial_stress, "projectile": ""},
+                       "artificial_stress": artificial_stress, "projectile": ""} | simulation,
         "materials": {"steel": {"density": m.density, "bulk_modulus": m.bulk_modulus, "shear_modulus": m.shear_modulus}},
         "bodies": {"column": {"material": "steel", "size": [length, N_ROWS * dx],
                               "centre": [0.5 * length, 0.5 * N_ROWS * dx]}},
@@ -103,13 +103,16 @@ def _front(x_row, v_row):
     return x_row[k - 1] + (half - v_row[k - 1]) * (x_row[k] - x_row[k - 1]) / (v_row[k] - v_row[k - 1])
 
 
-def measure_pulse(kind, dx, alpha=1.0, beta=2.0, artificial_stress=True, keep_profiles=False):
-    """Run one pulse and return its measured front and centroid speeds (m/s) and the run's cost."""
+def measure_pulse(kind, dx, alpha=1.0, beta=2.0, artificial_stress=True, keep_profiles=False, **simulation):
+    """Run one pulse and return its measured front and centroid speeds (m/s) and the run's cost.
+
+    ``simulation`` holds further [simulation] keys (h_over_dx, cfl, ...: verification/tradeoff varies them).
+    """
     c = wave_speeds()[kind]
     G = MATERIAL.shear_modulus
     travel = TRAVEL[kind]
     length = PULSE_START + travel + 8.0 * PULSE_WIDTH
-    scene = _column(dx, length, alpha, beta, artificial_stress)
+    scene = _column(dx, length, alpha, beta, artificial_stress, simulation)
     p = build_particles(scene)
     f = PULSE_AMPLITUDE * np.exp(-0.5 * ((p.x[:, 0] - PULSE_START) / PULSE_WIDTH) ** 2)
     component = 0 if kind == "longitudinal" else 1

@@ -1,0 +1,50 @@
+"""Accuracy presets: ``simulation.accuracy = "draft" | "standard" | "reference"`` picks the numerical
+settings that the speed-accuracy study (verification/tradeoff/REPORT.md) found cheapest for a target
+error on the Sec. 4 scene's coefficient of restitution, turn-back time and wall deflection.
+
+A preset fills in only the [simulation] keys a scene does not give itself: explicit keys override it.
+The resolution is given as particles across the scene's thinnest body, dx = thinnest / particles_across,
+so that a preset means the same on a scene of another size. The values are copied from the study's
+table; tests/test_accuracy.py checks them against its committed results.
+"""
+
+PRESETS = {
+    "draft": {"particles_across": 2},  # every scene measure within 10 %
+    "standard": {"particles_across": 8},  # within 3 %
+    "reference": {"particles_across": 16},  # the resolution of the study's answer itself
+}
+TARGETS = {"draft": 0.10, "standard": 0.03}
+
+
+class AccuracyError(ValueError):
+    """An unknown preset name."""
+
+
+def expand(simulation, bodies):
+    """The [simulation] table ``simulation`` with its ``accuracy`` preset written out as explicit keys.
+
+    ``bodies`` is the raw [bodies] table, for the thinnest body's size. Keys the table already has are
+    kept; the ``accuracy`` key itself is removed, so the resolved scene holds plain values.
+    """
+    simulation = dict(simulation)
+    name = simulation.pop("accuracy", None)
+    if name is None:
+        return simulation
+    if not isinstance(name, str) or name not in PRESETS:
+        raise AccuracyError(f"simulation.accuracy must be one of {', '.join(PRESETS)}, got {name!r}")
+    for key, value in PRESETS[name].items():
+        if key == "particles_across":
+            thinnest = _thinnest(bodies)
+            if "resolution" not in simulation and thinnest is not None:
+                simulation["resolution"] = thinnest / value
+        elif key not in simulation:
+            simulation[key] = value
+    return simulation
+
+
+def _thinnest(bodies):
+    """The smallest edge of any body whose size is a list of positive numbers, or None."""
+    edges = [edge for table in bodies.values() if isinstance(table, dict)
+             for edge in (table.get("size") if isinstance(table.get("size"), list) else [])
+             if isinstance(edge, (int, float)) and not isinstance(edge, bool) and edge > 0]
+    return min(edges) if edges else None

@@ -8,6 +8,10 @@ Problems and their known answers:
 - **bars**: the end-on collision of two elastic bars of verification check 3; answers from 1-D wave
   theory: contact for 2L/c, then the target moves at v0 and the striker stops. Errors:
   |contact time / (2L/c) - 1| and |target speed / v0 - 1|.
+- **material point**: the radial return of verification check 4 in simple shear with hardening
+  (Y = 1 MPa, H = 4 MPa), loaded to five times the yield strain in N steps of the solver's Improved
+  Euler update; answer: the closed form / a tight ODE solution. Error: the largest |sigma_vm error| / Y.
+  Only N changes: a material point has no SPH settings.
 - **scene**: the paper's Sec. 4 scene (`plastic-projectile`, Y = 5 MPa) run to separation; answers:
   the values of the convergence study at 2.5 mm (verification/convergence/REPORT.md), which are
   themselves uncertain by their 5 to 2.5 mm change. Errors: relative error of the coefficient of
@@ -43,6 +47,8 @@ class Problem:
     title: str
     resolutions: tuple  # coarsest first
     measures: tuple  # names of its error measures
+    resolution_label: str = "dx (m)"
+    knobs: bool = True  # whether the SPH settings are varied (a material point has none)
 
 
 PROBLEMS = [
@@ -50,6 +56,8 @@ PROBLEMS = [
     Problem("bars", "Two elastic bars, end-on (check 3)", (0.005, 0.0025, 0.00125), ("contact time", "target speed")),
     Problem("scene", "Sec. 4 scene, Y = 5 MPa, to separation", (0.02, 0.01, 0.005),
             ("restitution", "turn-back time", "wall deflection")),
+    Problem("material point", "Material-point plasticity, simple shear with hardening (check 4)", (25, 100, 400),
+            ("stress",), resolution_label="steps", knobs=False),
 ]
 BY_NAME = {problem.name: problem for problem in PROBLEMS}
 
@@ -70,7 +78,7 @@ class Case:
 def cases(problem):
     """The default at every resolution, then each changed setting at the two coarsest."""
     result = [Case(problem.name, dx, "default") for dx in problem.resolutions]
-    for dx in problem.resolutions[:2]:
+    for dx in problem.resolutions[:2] if problem.knobs else ():
         for key, values in KNOBS.items():
             result += [Case(problem.name, dx, f"{key}={value}", ((key, value),)) for value in values]
         if problem.name == "scene":

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from sphref.scene import SceneError, load_scene
 from sphref.simulation import SimulationError, run
-from verification import elastic_limit, wave_speed
+from verification import elastic_limit, plastic_limit, wave_speed
 from verification.tradeoff.cases import SCENE_BASE, SCENE_REFERENCE
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,7 +41,8 @@ def measure(case, reference):
     record |= {"cpu_seconds": time.process_time() - started_cpu, "wall_seconds": time.perf_counter() - started_wall}
     if values.get("outcome") == "stopped":
         return record | values
-    errors = {name: _relative_error(values[name], reference[name]) for name in reference if name in values}
+    errors = values.pop("errors", None) or {name: _relative_error(values[name], reference[name])
+                                             for name in reference if name in values}
     outcome = "ok" if all(error is not None for error in errors.values()) else "stopped"
     message = values.pop("message", "") if outcome == "stopped" else ""
     return record | {"outcome": outcome, "message": message, "errors": errors,
@@ -64,6 +65,11 @@ def _bars(case):
     result = elastic_limit.bar_collision(case.resolution, **dict(case.simulation))
     return {"contact time": result["duration"], "target speed": result["v_target"],
             "n_particles": result["n_particles"], "steps": result["steps"]}
+
+
+def _material_point(case):
+    result = plastic_limit.homogeneous_errors("shear", plastic_limit.H, case.resolution)
+    return {"errors": {"stress": result["sigma_error"]}, "n_particles": 1, "steps": case.resolution}
 
 
 def _scene(case):
@@ -90,7 +96,8 @@ def answers():
         "bars": {"contact time": 2.0 * elastic_limit.BAR_LENGTH / elastic_limit.bar_speed(),
                  "target speed": elastic_limit.IMPACT_SPEED},
         "scene": scene_reference(),
+        "material point": {"stress": 0.0},  # the error is measured against the exact curve directly
     }
 
 
-MEASURES = {"wave": _wave, "bars": _bars, "scene": _scene}
+MEASURES = {"wave": _wave, "bars": _bars, "scene": _scene, "material point": _material_point}

@@ -83,7 +83,7 @@ def write_report(results, known, out_dir):
     lines = [
         "# Speed against accuracy",
         "",
-        "`python -m verification.tradeoff` runs three problems whose answers are known, each at its "
+        "`python -m verification.tradeoff` runs four problems whose answers are known, each at its "
         "resolutions with the default settings and, at the coarser two, with one setting changed at a time "
         "(h/dx, the CFL number, alpha, beta, the artificial stress; for the scene also the wall's formulation "
         "and the clamp), and measures each case's error against the answer and its cost, the CPU time of "
@@ -98,7 +98,8 @@ def write_report(results, known, out_dir):
         "Y = 5 MPa, to separation) coefficient of restitution, turn-back time and wall deflection, taken at "
         f"{SCENE_REFERENCE[1]} from the convergence study (`{SCENE_REFERENCE[0]}`): "
         f"{known['scene']['restitution']:.4f}, {1e3 * known['scene']['turn-back time']:.3f} ms, "
-        f"{1e3 * known['scene']['wall deflection']:.1f} mm. Those are not exact: the convergence study puts "
+        f"{1e3 * known['scene']['wall deflection']:.1f} mm; and the **material point**'s stress–strain curve in "
+        "simple shear with hardening (check 4), in closed form. The scene's answers are not exact: the convergence study puts "
         "their uncertainty at the 5 to 2.5 mm change (COR 0.0025, that is 0.5 %; see its report), so a "
         "scene error below about 1 % is not resolved.",
         "",
@@ -117,7 +118,7 @@ def write_report(results, known, out_dir):
                  *[_percent((r.get("errors") or {}).get(m)) for m in problem.measures],
                  r.get("cpu_seconds"), r.get("message", "")) for r in sorted(cases, key=_order)]
         lines += ["<details><summary>every case</summary>", "",
-                  markdown_table(["dx (m)", "setting", "outcome", *[f"{m} error" for m in problem.measures],
+                  markdown_table([problem.resolution_label, "setting", "outcome", *[f"{m} error" for m in problem.measures],
                                   "CPU (s)", "message"], rows,
                                  [None, None, None, *[None] * len(problem.measures), ".1f", None]),
                   "", "</details>", ""]
@@ -178,7 +179,8 @@ def _targets_table(problem, cases):
             rows.append((measure, f"{100 * target:g} %") + ((case["resolution"], case["setting"],
                         _percent(case["errors"][measure]), case["cpu_seconds"]) if case else ("–", "not reached", None, None)))
     return "Cheapest case reaching each target accuracy:\n\n" + markdown_table(
-        ["measure", "target", "dx (m)", "setting", "error", "CPU (s)"], rows, [None, None, None, None, None, ".2f"])
+        ["measure", "target", problem.resolution_label, "setting", "error", "CPU (s)"], rows,
+        [None, None, None, None, None, ".2f"])
 
 
 def _presets_section(results):
@@ -218,21 +220,21 @@ def _settings_text(settings):
 
 
 def _figure(problem, cases, out_dir):
-    fig, axes = new_figure(ncols=len(problem.measures), width=4.6, height=3.8)
+    fig, axes = new_figure(ncols=len(problem.measures), width=4.6 if len(problem.measures) > 1 else 6.4, height=3.8)
     axes = np.atleast_1d(axes)
     colours = dict(zip(problem.resolutions, ("tab:blue", "tab:orange", "tab:green")))
     ok = [r for r in cases if r["outcome"] == "ok"]
     for ax, measure in zip(axes, problem.measures):
         for record in ok:
-            error = max(record["errors"][measure], 1e-6)
+            error = max(record["errors"][measure], 1e-9)
             ax.scatter(record["cpu_seconds"], error, marker=MARKERS[_family(record["setting"])],
                        color=colours[record["resolution"]], s=40, zorder=3)
         defaults = sorted((r for r in ok if r["setting"] == "default"), key=lambda r: r["cpu_seconds"])
-        ax.plot([r["cpu_seconds"] for r in defaults], [max(r["errors"][measure], 1e-6) for r in defaults],
+        ax.plot([r["cpu_seconds"] for r in defaults], [max(r["errors"][measure], 1e-9) for r in defaults],
                 color="0.3", linewidth=1, zorder=2)
         front_x, front_y, best = [], [], math.inf
         for record in sorted(ok, key=lambda r: r["cpu_seconds"]):
-            error = max(record["errors"][measure], 1e-6)
+            error = max(record["errors"][measure], 1e-9)
             if error < best:
                 best = error
                 front_x.append(record["cpu_seconds"])
@@ -241,12 +243,14 @@ def _figure(problem, cases, out_dir):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("CPU time of the run (s)")
-        ax.set_ylabel(f"{measure}: relative error")
+        ax.set_ylabel(f"{measure}: relative error" if problem.knobs else "largest sigma_vm error / Y")
         ax.set_title(measure, fontsize=10)
     handles = [axes[0].scatter([], [], marker=marker, color="0.4", label=family.replace("_", " "))
-               for family, marker in MARKERS.items() if problem.name == "scene" or family != "option"]
-    handles += [axes[0].scatter([], [], marker="o", color=colour, label=f"dx = {1e3 * dx:g} mm")
+               for family, marker in MARKERS.items()
+               if problem.knobs and (problem.name == "scene" or family != "option")]
+    handles += [axes[0].scatter([], [], marker="o", color=colour,
+                                label=f"dx = {1e3 * dx:g} mm" if problem.knobs else f"{dx} steps")
                 for dx, colour in colours.items()]
     axes[-1].legend(handles=handles, fontsize=7, loc="best")
     fig.suptitle(problem.title, fontsize=11)
-    return save_figure(fig, out_dir, f"tradeoff_{problem.name}.png")
+    return save_figure(fig, out_dir, f"tradeoff_{problem.name.replace(' ', '_')}.png")

@@ -3,8 +3,9 @@
     python benchmarks/physics_switches.py [--out benchmarks/physics_switches.json]
 
 For each case the two settings are built side by side and their blocks of steps alternate (on, off,
-on, off, ...), so that a change in the machine's load falls on both alike; the best block of each is
-kept, and their ratio is the saving. Each case is timed in two phases: in flight (the first steps,
+on, off, ...), so that a change in the machine's load falls on both alike. Each pair of blocks gives
+one ratio; the saving is one minus the median ratio, with the quartiles of the ratios beside it (a
+saving inside them is not told apart from noise). The best block of each setting is also kept. Each case is timed in two phases: in flight (the first steps,
 before contact: nothing is in tension) and in contact (from t = 3 ms, the projectile pressed into
 the wall). CPU time of this process is measured, which another process on the other core disturbs
 less than wall time.
@@ -23,8 +24,8 @@ from sphref.particles import build_particles
 from sphref.scene import load_scene
 
 WARM_UP_STEPS = 50
-BLOCK_STEPS = 100
-BLOCKS = 5
+BLOCK_STEPS = 40
+BLOCKS = 15
 IN_CONTACT_FROM = 0.003  # s
 
 CASES = [
@@ -66,9 +67,11 @@ def time_case(scene_name, overrides, phase):
     for _ in range(BLOCKS):
         for skip, stepper in steppers.items():
             blocks[skip].append(stepper.time_block())
-    skipping, computing_all = min(blocks[True]), min(blocks[False])
-    return {"n_particles": steppers[True].particles.n, "us_per_particle_step_skipping": skipping,
-            "us_per_particle_step_computing_all": computing_all, "saving": 1.0 - skipping / computing_all}
+    ratios = np.array(blocks[True]) / np.array(blocks[False])
+    low, median, high = np.percentile(ratios, [25, 50, 75])
+    return {"n_particles": steppers[True].particles.n, "us_per_particle_step_skipping": min(blocks[True]),
+            "us_per_particle_step_computing_all": min(blocks[False]), "saving": 1.0 - median,
+            "saving_quartiles": [1.0 - high, 1.0 - low]}
 
 
 def main():
@@ -78,7 +81,7 @@ def main():
     results = {"machine": {"processor": platform.processor() or platform.machine(),
                            "python": platform.python_version(), "numpy": np.__version__},
                "method": f"{WARM_UP_STEPS} warm-up steps, then {BLOCKS} alternating blocks of {BLOCK_STEPS} steps "
-                         "per setting; best block, process CPU time",
+                         "per setting, process CPU time; saving = 1 - median of the paired block ratios",
                "cases": []}
     for label, scene_name, overrides, phases in CASES:
         for phase in phases:
@@ -86,7 +89,8 @@ def main():
             results["cases"].append(case)
             print(f"{label:45s} {phase:10s} N = {case['n_particles']:5d}  skipping "
                   f"{case['us_per_particle_step_skipping']:.2f}, computing all {case['us_per_particle_step_computing_all']:.2f}"
-                  f" us/particle-step: saving {100 * case['saving']:+.1f} %")
+                  f" us/particle-step (best blocks): saving {100 * case['saving']:+.1f} % "
+                  f"(quartiles {100 * case['saving_quartiles'][0]:+.1f} to {100 * case['saving_quartiles'][1]:+.1f} %)")
     with open(args.out, "w") as handle:
         json.dump(results, handle, indent=2)
         handle.write("\n")

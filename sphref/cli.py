@@ -102,9 +102,11 @@ def _resume_directory(args):
 
 
 def _figure_title(scene):
-    """The scene's name with what a reader needs to tell runs apart: the resolution and each yield stress."""
-    yields = [f"{name} Y = {scene.materials[body.material].yield_stress:.3g} Pa" for name, body in scene.bodies.items()
-              if scene.materials[body.material].yield_stress is not None]
+    """The scene's name with what a reader needs to tell runs apart: the resolution and each yielding
+    body's yield stress Y and hardening modulus H."""
+    yields = [f"{name} Y = {material.yield_stress:.3g} Pa, H = {material.hardening_modulus:.3g} Pa"
+              for name, body in scene.bodies.items()
+              if (material := scene.materials[body.material]).yield_stress is not None]
     title = ", ".join([f"{scene.name}: dx = {scene.simulation.resolution * 1e3:g} mm", *yields])
     return _escape_control_characters(title)  # a control character in a name has no glyph to draw
 

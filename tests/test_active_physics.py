@@ -7,6 +7,7 @@ must change no result beyond round-off: each case runs with it on and off and co
 import numpy as np
 import pytest
 
+from sphref.equations import TENSILE_SUBSET_LIMIT
 from sphref.scene import load_scene
 from sphref.simulation import run
 
@@ -40,14 +41,14 @@ def test_leaving_out_zero_terms_changes_no_result(scene_name, overrides):
                                                                  rel=1e-10, abs=1e-9), term
 
 
-def test_the_artificial_stress_is_left_out_only_where_nothing_is_in_tension():
-    # in contact at 4 ms some particles are in tension and most pairs are not: the subset must be
-    # smaller than all pairs but give the same accelerations (the test above)
+def _artificial_stress_terms(end_time):
+    """The artificial-stress pair term of the plastic-projectile scene at ``end_time``, on the tensile
+    subset (as the solver takes it) and on every pair."""
     from sphref.equations import artificial_stress, artificial_stress_pair_term, pressure, stress_tensor
     from sphref.integrator import RateSettings
     from sphref.neighbours import NeighbourList
 
-    scene = load_scene("plastic-projectile", [*COARSE, "simulation.end_time=0.004"])
+    scene = load_scene("plastic-projectile", [*COARSE, f"simulation.end_time={end_time}"])
     p = run(scene).particles
     settings = RateSettings.from_scene(scene.simulation, p)
     pairs = NeighbourList.for_particles(p, skin=0.0).pairs(p.x)
@@ -55,7 +56,19 @@ def test_the_artificial_stress_is_left_out_only_where_nothing_is_in_tension():
     R = artificial_stress(sigma, p.rho, settings.artificial_stress_epsilon, p.dim)
     subset = artificial_stress_pair_term(pairs, R, settings.W_dx, 4.0, only_where_tensile=True)
     everywhere = artificial_stress_pair_term(pairs, R, settings.W_dx, 4.0, only_where_tensile=False)
-    assert 0 < len(subset.where) < len(pairs.i)
+    return pairs, subset, everywhere
+
+
+@pytest.mark.parametrize("end_time, few_in_tension", [(0.0008, True), (0.004, False)],
+                         ids=["first-contact", "in-contact"])
+def test_the_artificial_stress_is_left_out_only_where_nothing_is_in_tension(end_time, few_in_tension):
+    # just after first contact few pairs have a member in tension and only those are computed; later most
+    # have, and then every pair is (a subset would cost more); either way the term is the same
+    pairs, subset, everywhere = _artificial_stress_terms(end_time)
+    if few_in_tension:
+        assert 0 < len(subset.where) <= TENSILE_SUBSET_LIMIT * len(pairs.i)
+    else:
+        assert subset.where == slice(None)
     expected = np.zeros_like(everywhere.value)
     expected[:, :, subset.where] = subset.value
     np.testing.assert_array_equal(expected, everywhere.value)

@@ -283,9 +283,10 @@ def test_each_health_warning_gets_one_line(in_tmp, capsys, monkeypatch):
     assert capsys.readouterr().err == ""
 
 
-def test_figure_titles_name_the_resolution_and_each_yield_stress():
-    scene = load_scene("plastic-projectile", ["simulation.resolution=0.005", "materials.projectile.yield_stress=1e6"])
-    assert cli._figure_title(scene) == "plastic-projectile: dx = 5 mm, projectile Y = 1e+06 Pa"
+def test_figure_titles_name_the_resolution_and_each_yield_stress_and_hardening():
+    scene = load_scene("plastic-projectile", ["simulation.resolution=0.005", "materials.projectile.yield_stress=1e6",
+                                              "materials.projectile.hardening_modulus=4e6"])
+    assert cli._figure_title(scene) == "plastic-projectile: dx = 5 mm, projectile Y = 1e+06 Pa, H = 4e+06 Pa"
 
 
 def test_a_control_character_in_a_scene_name_is_escaped_in_figure_titles():

@@ -29,8 +29,6 @@ WHY = {  # why the unsound cases of an axis are unsound: what the runs and the r
     "spin": "At 1e4 rad/s the projectile's rim moves at about 1370 m/s and the centrifugal stress, about "
             "rho0 omega^2 R^2 = 1.5e10 Pa, is three thousand times its yield stress: it flies apart, as a real "
             "one would. The warning says so, because sphref has no fracture model: the pieces are numerical.",
-    "yield_stress": "A projectile of Y = 1e4 Pa or less flows like a liquid on impact and splashes into pieces "
-                    "(the warning); the energy ledger stays closed.",
     "cfl": "C = 0.6 and 1.0 break down within about 0.6 ms of contact (the time step collapses, then the "
            "density goes negative) in the default total-Lagrangian wall, two particles thick at 20 mm. With the "
            "paper's updated-Lagrangian wall the same C run sound to the end (the axis of that name below), and at "

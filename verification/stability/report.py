@@ -23,9 +23,9 @@ RESIDUAL_FLOOR = 1e-6  # residuals below this are drawn at it, so that a log axi
 
 WHY = {  # why the unsound cases of an axis are unsound: what the runs and the repeated axes show
     "speed": "At 1000 and 2000 m/s the Y = 5 MPa projectile comes apart and the wall, two particles thick at "
-             "20 mm, is driven to a negative density within about a millisecond: at ten times the paper's "
-             "speed a plug of the wall is punched out, which an elastic wall with no failure model cannot "
-             "represent. 500 m/s is sound here (the convergence study follows it to 5 mm).",
+             "20 mm, reaches a negative density 1.2 ms (1000 m/s) and 0.4 ms (2000 m/s) into the impact: ten "
+             "times the paper's speed is beyond what this coarse elastic wall can carry. 500 m/s is sound here "
+             "(the convergence study follows it to 5 mm).",
     "spin": "At 1e4 rad/s the projectile's rim moves at about 1370 m/s and the centrifugal stress, about "
             "rho0 omega^2 R^2 = 1.5e10 Pa, is three thousand times its yield stress: it flies apart, as a real "
             "one would. The warning says so, because sphref has no fracture model: the pieces are numerical.",

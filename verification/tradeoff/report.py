@@ -136,6 +136,8 @@ def _findings(results):
     def cpu(problem, dx, setting):
         return f"{results[f'{problem}|{dx:g}|{setting}']['cpu_seconds']:.1f} s"
 
+    uncertainty = reference_uncertainty()
+
     return [
         "## What the cases show", "",
         "- **A single measure can be right by coincidence at a coarse resolution.** The 20 mm scene with the "
@@ -155,10 +157,15 @@ def _findings(results):
         f"{error('scene', 0.01, 'cfl=0.6', 'restitution')}) while the cost falls with 1/C "
         f"({cpu('scene', 0.01, 'cfl=0.05')} to {cpu('scene', 0.01, 'cfl=0.6')} at 10 mm). C = 0.6 is not the default "
         "because the total-Lagrangian wall at 20 mm is unstable with it (C = 0.3 is; the stability map).",
-        "- **Resolution is the knob that pays.** For the scene every measure improves from 20 to 5 mm on the "
-        f"default line except the wall deflection, which is {error('scene', 0.02, 'default', 'wall deflection')}, "
-        f"{error('scene', 0.01, 'default', 'wall deflection')} and {error('scene', 0.005, 'default', 'wall deflection')} at "
-        "20, 10 and 5 mm: the 20 mm value is close by coincidence.",
+        "- **Resolution is the knob that pays, once past the coarsest grid.** On the default line the scene's "
+        f"turn-back time error falls {error('scene', 0.02, 'default', 'turn-back time')}, "
+        f"{error('scene', 0.01, 'default', 'turn-back time')}, {error('scene', 0.005, 'default', 'turn-back time')} "
+        f"at 20, 10 and 5 mm; the COR's, {error('scene', 0.02, 'default', 'restitution')}, "
+        f"{error('scene', 0.01, 'default', 'restitution')}, {error('scene', 0.005, 'default', 'restitution')}, is at 10 "
+        f"mm already below the 5 to 2.5 mm change ({_percent(uncertainty['restitution'])}) by which the answer itself "
+        "is uncertain: the COR is converged to about that from 10 mm on; the wall "
+        f"deflection's, {error('scene', 0.02, 'default', 'wall deflection')}, {error('scene', 0.01, 'default', 'wall deflection')}, "
+        f"{error('scene', 0.005, 'default', 'wall deflection')}, is close at 20 mm by coincidence.",
         "",
     ]
 

@@ -37,13 +37,7 @@ class RateSettings:
 
     @classmethod
     def from_scene(cls, simulation, particles):
-        p = particles
-        reference = None
-        if p.total_lagrangian is not None and p.total_lagrangian.any():
-            K = p.rho0 * p.c0**2
-            reference = total_lagrangian.ReferenceConfiguration.build(
-                p, p.total_lagrangian, youngs_modulus=9 * K * p.G / (3 * K + p.G),
-                hourglass_coefficient=simulation.hourglass_coefficient)
+        reference = total_lagrangian_reference(particles, simulation.hourglass_coefficient)
         gravity = np.asarray(simulation.gravity, dtype=float)
         skip = simulation.skip_inactive_physics
         return cls(
@@ -61,6 +55,17 @@ class RateSettings:
     def viscosity(self):
         """Whether Pi_ab is computed: it is identically zero when alpha = beta = 0."""
         return not self.skip_inactive_physics or self.alpha != 0.0 or self.beta != 0.0
+
+
+def total_lagrangian_reference(particles, hourglass_coefficient):
+    """The reference configuration of the particles' total-Lagrangian bodies at their current positions,
+    or None if there are none; the hourglass force is scaled by E = 9KG / (3K + G) with K = rho_0 c_0^2."""
+    p = particles
+    if p.total_lagrangian is None or not p.total_lagrangian.any():
+        return None
+    K = p.rho0 * p.c0**2
+    return total_lagrangian.ReferenceConfiguration.build(p, p.total_lagrangian, youngs_modulus=9 * K * p.G / (3 * K + p.G),
+                                                         hourglass_coefficient=hourglass_coefficient)
 
 
 def active_physics(particles, settings):
@@ -97,6 +102,7 @@ class Rates:
     artificial_stress_power: float  # rate of work done on the particles by the artificial stress
     pairs: Pairs  # the pair list of this evaluation
     hourglass_power: float = 0.0  # rate of work done by the hourglass control of total-Lagrangian bodies
+    L: np.ndarray | None = None  # (N, 3, 3) velocity gradient, the input of Eqs. (8)-(9)
 
 
 def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMING):
@@ -140,7 +146,7 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMIN
     hourglass_power = 0.0
     if settings.reference is not None:  # inside total-Lagrangian bodies, from the reference configuration
         with times.part("total-Lagrangian bodies"):
-            inside = _total_lagrangian_rates(p, x, v, rho, sigma, settings)
+            inside = total_lagrangian_rates(p, x, v, rho, sigma, settings)
             dvdt += inside.dvdt
             L[:, :p.dim, :p.dim] = np.where(settings.reference.members[:, None, None], inside.L, L[:, :p.dim, :p.dim])
             drhodt += inside.drhodt
@@ -150,11 +156,13 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMIN
     with times.part("stress rate, Eqs. (7)-(9)"):
         dSdt = equations.deviatoric_stress_rate(S, equations.strain_rate(L), equations.rotation_rate(L), p.G)
     return Rates(dvdt=dvdt, drhodt=drhodt, dSdt=dSdt, viscous_power=viscous_power,
-                 artificial_stress_power=artificial_stress_power, pairs=pairs, hourglass_power=hourglass_power)
+                 artificial_stress_power=artificial_stress_power, pairs=pairs, hourglass_power=hourglass_power, L=L)
 
 
 @dataclass
-class _InsideRates:
+class InsideRates:
+    """What the reference pairs inside total-Lagrangian bodies contribute to a force evaluation."""
+
     dvdt: np.ndarray  # (N, d), zero outside the total-Lagrangian bodies
     L: np.ndarray  # (N, d, d) velocity gradient dF/dt F^-1 (identity-based, meaningful on members only)
     drhodt: np.ndarray  # (N,) -rho tr L on members, zero elsewhere
@@ -162,7 +170,7 @@ class _InsideRates:
     hourglass_power: float
 
 
-def _total_lagrangian_rates(p, x, v, rho, sigma, settings):
+def total_lagrangian_rates(p, x, v, rho, sigma, settings):
     """The rates that pairs inside total-Lagrangian bodies contribute (:mod:`sphref.total_lagrangian`)."""
     reference = settings.reference
     members = reference.members
@@ -181,7 +189,7 @@ def _total_lagrangian_rates(p, x, v, rho, sigma, settings):
         dvdt += pairs.sum_over_pairs(-p.m[pairs.j] * viscous_term, p.m[pairs.i] * viscous_term)
         viscous_power = equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi)
     drhodt = np.where(members, -rho * np.einsum("nkk->n", L), 0.0)
-    return _InsideRates(dvdt=dvdt, L=L, drhodt=drhodt, viscous_power=viscous_power,
+    return InsideRates(dvdt=dvdt, L=L, drhodt=drhodt, viscous_power=viscous_power,
                         hourglass_power=float(np.sum(np.einsum("kp,kp->p", hourglass_pair_force, v_ab))))
 
 
@@ -217,11 +225,11 @@ class StepRecord:
         return float(self.plastic_dissipation.sum())
 
 
-def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, times=NO_TIMING):
+def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, times=NO_TIMING, dt=None):
     """Advance ``particles`` in place by one Improved Euler (Heun) step, Sec. 2.3.
 
     1. rates k0 at the current state;
-    2. dt from :func:`time_step`, at most ``max_dt``;
+    2. dt from :func:`time_step`, at most ``max_dt``; or the fixed ``dt`` if one is given;
     3. predictor: y* = y + dt k0; S* is returned to the yield surface provisionally;
     4. rates k1 at the predicted state;
     5. corrector: y_{n+1} = y + dt (k0 + k1) / 2;
@@ -232,7 +240,8 @@ def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, tim
     p = particles
     k0 = evaluate_rates(p, p.x, p.v, p.rho, p.S, settings, neighbours, times)
     with times.part("time step and update"):
-        dt = min(time_step(p, k0, cfl), max_dt)
+        if dt is None:
+            dt = min(time_step(p, k0, cfl), max_dt)
         x_pred = p.x + dt * p.v
         v_pred = p.v + dt * k0.dvdt
         rho_pred = p.rho + dt * k0.drhodt

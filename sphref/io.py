@@ -56,21 +56,29 @@ def snapshot_path(directory, index):
     return Path(directory) / f"snapshot_{index:05d}.npz"
 
 
-def write_snapshot(path, particles, time, step, run_state=None):
+def write_npz(path, arrays):
+    """Save a dict of arrays as an .npz readable with ``allow_pickle=False``, via a temporary file and a rename."""
+    path = Path(path)
+    temporary = path.with_name(path.stem + ".tmp.npz")
+    np.savez(temporary, **arrays)
+    os.replace(temporary, path)
+
+
+def write_snapshot(path, particles, time, step, run_state=None, state_arrays=None):
     """Save the particle state at ``time`` as an .npz readable with ``allow_pickle=False``.
 
     ``run_state`` (optional) is what a resume needs besides the particles: nested dicts of JSON values
     and NumPy arrays, stored as one JSON text ``run_state`` with its arrays beside it.
+    ``state_arrays`` (optional) are the fields of a state file (:func:`sphref.state.state_arrays`),
+    which make the snapshot one (docs/oracle.md).
     """
-    path = Path(path)
-    temporary = path.with_name(path.stem + ".tmp.npz")
     arrays = {name: getattr(particles, name) for name in SNAPSHOT_FIELDS}
+    arrays |= {"time": time, "step": step, "body_names": np.array(particles.body_names)} | (state_arrays or {})
     if run_state is not None:
-        state_arrays = {}
-        arrays["run_state"] = np.array(json.dumps(_arrays_out(run_state, "run_state", state_arrays)))
-        arrays |= state_arrays
-    np.savez(temporary, time=time, step=step, body_names=np.array(particles.body_names), **arrays)
-    os.replace(temporary, path)
+        resume_arrays = {}
+        arrays["run_state"] = np.array(json.dumps(_arrays_out(run_state, "run_state", resume_arrays)))
+        arrays |= resume_arrays
+    write_npz(path, arrays)
 
 
 def read_run_state(path):

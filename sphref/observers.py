@@ -26,6 +26,7 @@ from tqdm import tqdm
 from sphref import diagnostics, io
 from sphref.kernel import SUPPORT_RADIUS_IN_H
 from sphref.plasticity import von_mises_stress
+from sphref.state import state_arrays
 from sphref.timing import PartTimes
 
 WORK_TERMS = ("plastic_work", "viscous_work", "artificial_stress_work", "hourglass_work")
@@ -215,20 +216,22 @@ class History(Periodic):
 
 class Snapshots(Periodic):
     """An .npz snapshot of the state at every snapshot interval, from t = 0, with the run's state
-    (``run_state()``: the clock, the work done and every observer's state) for a resume. It must be
-    the last observer, so that the state it stores is that after every other has seen the step."""
+    (``run_state()``: the clock, the work done and every observer's state) for a resume. Each is also
+    a state file (:mod:`sphref.state`) of the run's ``settings``. It must be the last observer, so
+    that the state it stores is that after every other has seen the step."""
 
-    def __init__(self, out_dir, interval, run_state):
+    def __init__(self, out_dir, interval, run_state, settings):
         super().__init__(interval)
         self.directory = out_dir / "snapshots" if out_dir else None
         self.run_state = run_state
+        self.settings = settings
         self.count = 0
 
     def act(self, run):
         self.count += 1
         if self.directory:
             io.write_snapshot(io.snapshot_path(self.directory, self.count - 1), run.particles, run.t, run.step,
-                              run_state=self.run_state())
+                              run_state=self.run_state(), state_arrays=state_arrays(run.particles, self.settings))
 
     def state(self):
         return super().state() | {"count": self.count}

@@ -82,7 +82,7 @@ def run(scene, out_dir=None, progress=False, interruptible=False, resume=False, 
     watching = [*([interruption] if interruption else []), observers.FiniteState(), *([contact] if contact else []),
                 history, integrity, Health(p, sim, history, integrity), observers.Measures(p),
                 observers.StepStatistics(), timing, observers.ProgressBar(sim.end_time, progress),
-                observers.Snapshots(out_dir, sim.snapshot_interval, run_state)]  # last: it stores the others' state
+                observers.Snapshots(out_dir, sim.snapshot_interval, run_state, settings)]  # last: it stores the others' state
     if resume:
         _restore(resumable(out_dir), state, neighbours, watching)
     for observer in watching:

@@ -65,6 +65,7 @@ class ReferenceConfiguration:
     grad_i, grad_j : (d, P) corrected reference gradients grad~W_ij (of i) and grad~W_ji (of j).
     V0 : (N,) reference volumes m / rho_0.
     members : (N,) bool, the particles of total-Lagrangian bodies.
+    X : (N, d) the positions the reference configuration was built at (meaningful on members only).
     """
 
     i: np.ndarray
@@ -79,6 +80,7 @@ class ReferenceConfiguration:
     h: float
     hourglass_coefficient: float
     youngs_modulus: np.ndarray  # (N,) E of each particle's material, scales the hourglass force
+    X: np.ndarray
 
     @classmethod
     def build(cls, particles, members, youngs_modulus, hourglass_coefficient):
@@ -110,7 +112,8 @@ class ReferenceConfiguration:
         grad_i = _apply(equations.per_pair(M_inverse_T, i), grad)
         grad_j = -_apply(equations.per_pair(M_inverse_T, j), grad)
         return cls(i=i, j=j, X_ab=X_ab, W0_ab=W0, grad_i=grad_i, grad_j=grad_j, V0=V0, members=members,
-                   scatter=scatter, h=p.h, hourglass_coefficient=hourglass_coefficient, youngs_modulus=youngs_modulus)
+                   scatter=scatter, h=p.h, hourglass_coefficient=hourglass_coefficient, youngs_modulus=youngs_modulus,
+                   X=p.x.copy())
 
     def gradient(self, field):
         """sum_b V0_b (f_b - f_a) (x) grad~W_ab of a per-particle vector field f (N, d): F for f = x, dF/dt for f = v.

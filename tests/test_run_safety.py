@@ -199,7 +199,7 @@ def test_every_observer_state_survives_a_snapshot(tmp_path):
     history = observers.History(p, tmp_path, 1e-4, resuming=True)
     integrity = observers.Integrity(p, 1e-3)
     fresh = [observers.Contact(p, scene.simulation), history, integrity, Health(p, scene.simulation, history, integrity),
-             observers.Measures(p), observers.StepStatistics(), observers.Snapshots(tmp_path, 1e-3, dict)]
+             observers.Measures(p), observers.StepStatistics(), observers.Snapshots(tmp_path, 1e-3, dict, settings=None)]
     for observer in fresh:
         saved = stored["observers"][type(observer).__name__]
         assert saved, type(observer).__name__  # each has something to keep

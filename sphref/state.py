@@ -1,0 +1,160 @@
+"""State files: everything one force evaluation needs, as one .npz, so another solver can be checked against sphref.
+
+A state file holds the particles (positions, velocities, density, the 3x3 deviatoric stress and the
+plastic history of Cleary (2009) Eqs. (3)-(16)), their constants, and the constants of the force
+evaluation (:class:`sphref.integrator.RateSettings`). :func:`read_state` rebuilds the
+:class:`sphref.particles.Particles` and the settings exactly, so that the rates sphref evaluates on
+a state it has read are bit for bit those of the state it wrote. Every snapshot ``sphref run``
+writes is a state file too. Every field, its shape, units and meaning: docs/oracle.md.
+
+The file is read with ``allow_pickle=False``; text is stored as NumPy unicode arrays.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from sphref import io
+from sphref.integrator import RateSettings, total_lagrangian_reference
+from sphref.particles import Particles
+
+FORMAT = "sphref-state"
+FORMAT_VERSION = 1
+UNITS = ("SI: m, s, kg, Pa; in 2-D (plane strain) masses and densities are per metre of depth as in 3-D "
+         "(kg/m^3, mass = rho0 dx^2 per metre); stresses are 3x3 so that plane strain keeps S_zz")
+
+# name: shape, in terms of N (particles), d (dimension) and B (bodies); () is a scalar.
+PARTICLE_FIELDS = {
+    "x": ("N", "d"), "v": ("N", "d"), "rho": ("N",), "S": ("N", 3, 3), "eps_p": ("N",), "sigma_y": ("N",),
+    "m": ("N",), "body": ("N",), "fixed": ("N",), "rho0": ("N",), "c0": ("N",), "c_L": ("N",), "G": ("N",),
+    "H": ("N",), "plastic": ("N",), "total_lagrangian": ("N",),
+}
+SETTINGS_FIELDS = {
+    "alpha": (), "beta": (), "gravity": None, "artificial_stress": (), "artificial_stress_epsilon": (),
+    "artificial_stress_exponent": (), "W_dx": (), "skip_inactive_physics": (), "hourglass_coefficient": (),
+}
+HEADER_FIELDS = {"format": (), "format_version": (), "units": (), "dimension": (), "h": (), "dx": (),
+                 "body_names": ("B",)}
+BOOLEAN_FIELDS = ("fixed", "plastic", "total_lagrangian", "artificial_stress", "skip_inactive_physics")
+INTEGER_FIELDS = ("format_version", "dimension", "body")
+TEXT_FIELDS = ("format", "units", "body_names")
+REFERENCE_FIELD = "reference_x"  # (N, d), present when some body is total-Lagrangian
+_KIND_NAMES = {"b": "bool", "iu": "integer", "U": "text", "f": "float"}
+
+
+class StateError(ValueError):
+    """A file that is not a readable state file of a known version; the message names what is wrong."""
+
+
+def state_arrays(particles, settings):
+    """The fields of a state file for ``particles`` and ``settings``, as a dict of arrays."""
+    p, s = particles, settings
+    members = np.zeros(p.n, dtype=bool) if p.total_lagrangian is None else p.total_lagrangian
+    if members.any() != (s.reference is not None):
+        raise ValueError("the particles' total-Lagrangian bodies and the settings' reference configuration disagree")
+    arrays = {
+        "format": np.array(FORMAT), "format_version": np.array(FORMAT_VERSION), "units": np.array(UNITS),
+        "dimension": np.array(p.dim), "h": np.array(p.h), "dx": np.array(p.dx),
+        "body_names": np.array([str(name) for name in p.body_names]),
+        **{name: getattr(p, name) for name in PARTICLE_FIELDS if name != "total_lagrangian"},
+        "total_lagrangian": members,
+        "alpha": np.array(s.alpha), "beta": np.array(s.beta),
+        "gravity": np.zeros(0) if s.gravity is None else np.asarray(s.gravity, dtype=float),
+        "artificial_stress": np.array(s.artificial_stress_epsilon is not None),
+        "artificial_stress_epsilon": np.array(0.0 if s.artificial_stress_epsilon is None else s.artificial_stress_epsilon),
+        "artificial_stress_exponent": np.array(s.artificial_stress_exponent), "W_dx": np.array(s.W_dx),
+        "skip_inactive_physics": np.array(s.skip_inactive_physics),
+        "hourglass_coefficient": np.array(0.0 if s.reference is None else s.reference.hourglass_coefficient),
+    }
+    if s.reference is not None:
+        arrays[REFERENCE_FIELD] = s.reference.X
+    return arrays
+
+
+def write_state(path, particles, settings):
+    """Write the state file ``path`` (atomically: a temporary file, then a rename)."""
+    io.write_npz(path, state_arrays(particles, settings))
+
+
+def load_fields(path):
+    """The arrays of an .npz file as a dict; :class:`StateError` if it cannot be read as one."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {key: data[key] for key in data.files}
+    except (OSError, ValueError, EOFError) as error:
+        raise StateError(f"'{path}' is not a readable .npz file ({error})") from None
+
+
+def check_header(fields, path, format_name, version):
+    """Raise :class:`StateError` unless ``fields`` carry ``format_name`` at ``version``."""
+    for name in ("format", "format_version"):
+        if name not in fields:
+            raise StateError(f"'{path}' has no field '{name}': not a {format_name} file")
+    if str(fields["format"]) != format_name:
+        raise StateError(f"'{path}' is a '{fields['format']}' file, not '{format_name}'")
+    if fields["format_version"].shape != () or int(fields["format_version"]) != version:
+        raise StateError(f"'{path}' has format_version {fields['format_version']}; this sphref reads version {version}")
+
+
+def _check_fields(fields, path):
+    """Every field present, with its shape and kind of value."""
+    check_header(fields, path, FORMAT, FORMAT_VERSION)
+    expected = HEADER_FIELDS | PARTICLE_FIELDS | SETTINGS_FIELDS
+    for name in expected:
+        if name not in fields:
+            raise StateError(f"'{path}' has no field '{name}'")
+    if fields["x"].ndim != 2 or fields["x"].shape[0] == 0:
+        raise StateError(f"'{path}': field 'x' has shape {fields['x'].shape}, not (N, d) with N >= 1")
+    sizes = {"N": fields["x"].shape[0], "d": fields["x"].shape[1], "B": len(fields["body_names"].reshape(-1))}
+    for name, shape in expected.items():
+        array = fields[name]
+        wanted = (sizes["d"],) if name == "gravity" else tuple(sizes.get(k, k) for k in shape)
+        if array.shape != wanted and not (name == "gravity" and array.shape == (0,)):
+            raise StateError(f"'{path}': field '{name}' has shape {array.shape}, not {wanted}")
+        kind = "b" if name in BOOLEAN_FIELDS else "iu" if name in INTEGER_FIELDS else "U" if name in TEXT_FIELDS else "f"
+        if array.dtype.kind not in kind and not (kind == "f" and array.dtype.kind in "iu"):
+            raise StateError(f"'{path}': field '{name}' has dtype {array.dtype}, not {_KIND_NAMES[kind]}")
+    if int(fields["dimension"]) != sizes["d"] or sizes["d"] not in (1, 2, 3):
+        raise StateError(f"'{path}': field 'dimension' is {fields['dimension']} but 'x' has {sizes['d']} columns")
+    for name in ("h", "dx"):
+        if not float(fields[name]) > 0.0:
+            raise StateError(f"'{path}': field '{name}' must be positive, not {fields[name]}")
+    if np.any(fields["body"] < 0) or np.any(fields["body"] >= sizes["B"]):
+        raise StateError(f"'{path}': field 'body' holds a body number outside 0..{sizes['B'] - 1}")
+    if fields["total_lagrangian"].any():
+        if REFERENCE_FIELD not in fields:
+            raise StateError(f"'{path}' has total-Lagrangian particles but no field '{REFERENCE_FIELD}'")
+        if fields[REFERENCE_FIELD].shape != (sizes["N"], sizes["d"]):
+            raise StateError(f"'{path}': field '{REFERENCE_FIELD}' has shape {fields[REFERENCE_FIELD].shape}, "
+                             f"not {(sizes['N'], sizes['d'])}")
+
+
+def read_state(path):
+    """The :class:`Particles` and :class:`RateSettings` a state file holds; :class:`StateError` if it
+    is unreadable, of another format or version, or a field is missing or malformed."""
+    fields = load_fields(path)
+    _check_fields(fields, path)
+    floats = {name: np.asarray(fields[name], dtype=float) for name in PARTICLE_FIELDS
+              if name not in BOOLEAN_FIELDS and name != "body"}
+    members = fields["total_lagrangian"].astype(bool)
+    particles = Particles(
+        **floats, body=fields["body"].astype(np.int64), fixed=fields["fixed"].astype(bool),
+        plastic=fields["plastic"].astype(bool), h=float(fields["h"]), dx=float(fields["dx"]),
+        body_names=tuple(str(name) for name in fields["body_names"]),
+        total_lagrangian=members if members.any() else None,
+    )
+    reference = None
+    if members.any():
+        at_reference = dataclasses.replace(particles, x=np.asarray(fields[REFERENCE_FIELD], dtype=float))
+        try:
+            reference = total_lagrangian_reference(at_reference, float(fields["hourglass_coefficient"]))
+        except ValueError as error:  # too few reference neighbours for the kernel-gradient correction
+            raise StateError(f"'{path}': {error}") from None
+    gravity = np.asarray(fields["gravity"], dtype=float)
+    settings = RateSettings(
+        alpha=float(fields["alpha"]), beta=float(fields["beta"]), gravity=gravity if gravity.size else None,
+        artificial_stress_epsilon=float(fields["artificial_stress_epsilon"]) if fields["artificial_stress"] else None,
+        artificial_stress_exponent=float(fields["artificial_stress_exponent"]), W_dx=float(fields["W_dx"]),
+        reference=reference, skip_inactive_physics=bool(fields["skip_inactive_physics"]),
+    )
+    return particles, settings

@@ -1,9 +1,11 @@
-"""The ``sphref`` command: ``run``, ``scenes``, ``sweep``, ``verify`` and ``export``.
+"""The ``sphref`` command: ``run``, ``scenes``, ``sweep``, ``verify``, ``export``, and the answer key's
+``rates``, ``step`` and ``compare`` (docs/oracle.md).
 
 Exit status: 0 on success, 2 for bad input (with a one-line error naming the problem), 3 when a run
 stops because a non-finite value appeared or a health check stopped it (its files up to then are
 kept), 128 + the signal's number (130 for SIGINT, 143 for SIGTERM) when a run is interrupted (its
-files up to then are kept, summary status "interrupted"), 1 when a verification check fails.
+files up to then are kept, summary status "interrupted"), 1 when a verification check fails or
+``sphref compare`` finds a field beyond its tolerance.
 """
 
 import argparse
@@ -17,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sphref import io, plot, vtk
+from sphref import io, oracle, plot, vtk
 from sphref.integrator import RateSettings
 from sphref.particles import build_particles
 from sphref.scene import BUILTIN_SCENES, SceneError, builtin_scene_text, load_scene
 from sphref.simulation import ResumeError, SimulationError, resumable, run
+from sphref.state import StateError, read_state, write_state
 
 CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")  # all that str.splitlines breaks at
 EXIT_BAD_INPUT = 2
@@ -208,6 +211,71 @@ def command_export(args):
     return 0
 
 
+def _output_file(path, overwrite):
+    """``--out`` for one file: refused if it exists (without ``overwrite``), is a directory or cannot be created."""
+    out = Path(path)
+    if out.is_dir():
+        raise OutputError(f"--out '{out}' is a directory, not a file")
+    if out.exists() and not overwrite:
+        raise OutputError(f"'{out}' already exists: pass --overwrite to replace it, or choose another --out")
+    if not out.parent.is_dir():
+        raise OutputError(f"cannot write '{out}': its directory does not exist")
+    return out
+
+
+def _read_state_for(args):
+    """The state file ``args.state`` and the checked ``--out``, before anything is computed or written."""
+    out = _output_file(args.out, args.overwrite)
+    particles, settings = read_state(args.state)
+    return particles, settings, out
+
+
+def command_rates(args):
+    particles, settings, out = _read_state_for(args)
+    try:
+        terms = oracle.rate_terms(particles, settings)
+    except ValueError as error:  # two particles at one position, say
+        raise StateError(f"'{args.state}': {error}") from None
+    oracle.write_rates(out, terms, particles.dx)
+    print(f"wrote {out}: the rates of {particles.n} particles, term by term ({len(terms['pair_i'])} pairs)")
+    return 0
+
+
+def command_step(args):
+    particles, settings, out = _read_state_for(args)
+    try:
+        oracle.fixed_steps(particles, settings, args.steps, args.dt)
+    except ValueError as error:
+        raise StateError(f"'{args.state}': {error}") from None
+    for name in io.EVOLVING_FIELDS:
+        values = getattr(particles, name)
+        bad = ~np.isfinite(values) if name != "sigma_y" else np.isnan(values)
+        if bad.any():
+            say(f"error: {name} of particle {int(np.argwhere(bad)[0][0])} is not finite after {args.steps} steps of "
+                f"dt = {args.dt:g} s (too large a time step?); nothing written")
+            return EXIT_RUN_FAILED
+    write_state(out, particles, settings)
+    print(f"wrote {out}: {particles.n} particles after {args.steps} steps of dt = {args.dt:g} s")
+    return 0
+
+
+def _positive_integer(text):
+    value = int(text) if text.strip().lstrip("+").isdigit() else 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number of at least 1, not {text!r}")
+    return value
+
+
+def _positive_seconds(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number of seconds, not {text!r}")
+    return value
+
+
 def command_verify(args):
     from verification.runner import run_checks  # the verification suite is a separate top-level package
 
@@ -272,6 +340,20 @@ def build_parser():
     export_parser.add_argument("--out", help="output directory (default RUN_DIR/vtk)")
     export_parser.add_argument("--overwrite", action="store_true", help="replace an existing export in --out")
     export_parser.set_defaults(handler=command_export)
+
+    rates_parser = commands.add_parser("rates", help="the rates of a state file, term by term (docs/oracle.md)")
+    rates_parser.add_argument("state", metavar="STATE.npz", help="a state file, e.g. a snapshot of a run")
+    rates_parser.add_argument("--out", required=True, metavar="RATES.npz", help="the rates file to write")
+    rates_parser.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    rates_parser.set_defaults(handler=command_rates)
+
+    step_parser = commands.add_parser("step", help="advance a state file by Improved Euler steps of a fixed dt")
+    step_parser.add_argument("state", metavar="STATE.npz", help="a state file, e.g. a snapshot of a run")
+    step_parser.add_argument("--steps", required=True, type=_positive_integer, metavar="N", help="number of steps")
+    step_parser.add_argument("--dt", required=True, type=_positive_seconds, metavar="DT", help="time step (s)")
+    step_parser.add_argument("--out", required=True, metavar="OUT.npz", help="the state file to write")
+    step_parser.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    step_parser.set_defaults(handler=command_step)
     return parser
 
 
@@ -280,7 +362,7 @@ def main(argv=None):
     try:
         with np.errstate(all="ignore"):  # an overflow on the way to a NaN: the health checks say it in one line
             return args.handler(args)
-    except (SceneError, OutputError, ResumeError, vtk.ExportError) as error:
+    except (SceneError, OutputError, ResumeError, vtk.ExportError, StateError) as error:
         say(f"error: {error}")
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (`sphref scenes | head`): nothing more to say

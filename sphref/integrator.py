@@ -225,6 +225,12 @@ class StepRecord:
         return float(self.plastic_dissipation.sum())
 
 
+def returned_particles(particles, settings):
+    """The particles whose stress is radially returned (Eqs. (12)-(16)): those that can yield, or all of
+    them when ``settings.skip_inactive_physics`` is off (for the others sigma_y = inf and nothing changes)."""
+    return np.flatnonzero(particles.plastic) if settings.skip_inactive_physics else np.arange(particles.n)
+
+
 def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, times=NO_TIMING, dt=None):
     """Advance ``particles`` in place by one Improved Euler (Heun) step, Sec. 2.3.
 
@@ -246,8 +252,7 @@ def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, tim
         v_pred = p.v + dt * k0.dvdt
         rho_pred = p.rho + dt * k0.drhodt
         S_pred = p.S + dt * k0.dSdt
-    # particles that cannot yield (sigma_y = inf) need no return mapping; all of them when not skipping
-    plastic = np.flatnonzero(p.plastic) if settings.skip_inactive_physics else np.arange(p.n)
+    plastic = returned_particles(p, settings)
     with times.part("plasticity, Eqs. (12)-(16)"):
         if plastic.size:
             S_pred[plastic] = radial_return(S_pred[plastic], p.sigma_y[plastic], p.G[plastic], p.H[plastic]).S

@@ -88,6 +88,13 @@ class Pairs:
         """(P,) bool: pairs inside the kernel support, r_ab < 2h."""
         return self.W_ab > 0.0
 
+    def subset(self, mask):
+        """The pairs where ``mask`` (P,) is True, with their own segment-sum operator."""
+        i, j = self.i[mask], self.j[mask]
+        return Pairs(i=i, j=j, x_ab=self.x_ab[:, mask], r_ab=self.r_ab[mask], W_ab=self.W_ab[mask],
+                     gradW_ab=self.gradW_ab[:, mask], same_body=self.same_body[mask],
+                     scatter=PairScatter(i, j, self.n_particles))
+
     def sum_over_pairs(self, term_a, term_b):
         """Per-particle sums: out[a] = sum of term_a where i = a, plus term_b where j = a.
 

@@ -1,0 +1,133 @@
+"""The answer key: one force evaluation taken apart term by term, and fixed-step integration of a state file.
+
+:func:`rate_terms` evaluates the rates of a state (:mod:`sphref.state`) with the solver's own
+:func:`sphref.integrator.evaluate_rates`, and splits them into their parts by calling the same
+equation functions on parts of the pair list or of the stress, with the other terms zeroed:
+
+- dv/dt (Cleary 2009, Eq. (6)) = pressure (sigma = -P I, Eqs. (5), (10)) + deviatoric stress
+  (sigma = S) + artificial viscosity (Pi_ab) + artificial stress (Gray et al. 2001) over same-body
+  pairs, + contact (pairs between bodies: compression and Pi_ab, docs/modelling.md, decision 4), +
+  the reference pairs inside total-Lagrangian bodies (stress, hourglass control and Pi_ab,
+  decision 15), + gravity; every part is zero on fixed particles, as the total is;
+- d rho/dt (Eq. (3)) = same-body pairs + pairs between bodies + total-Lagrangian bodies (-rho tr L);
+- the velocity gradient L, the strain rate (Eq. (8)) and the rotation rate (Eq. (9));
+- dS/dt (Eq. (7)) = 2G dev(eps_dot) + the Jaumann rotation term S Omega^T + Omega S;
+- the pair list and the radial return (Eqs. (12)-(16)) of the state's S.
+
+Since Eqs. (3) and (6) are linear in the terms of their pair sums, the parts add up to the totals to
+round-off (tests/test_oracle.py). The results are written as a rates file (docs/oracle.md).
+"""
+
+import numpy as np
+
+from sphref import equations, io
+from sphref.integrator import evaluate_rates, improved_euler_step, returned_particles, total_lagrangian_rates
+from sphref.neighbours import NeighbourList
+from sphref.plasticity import radial_return
+from sphref.state import check_header, load_fields
+
+RATES_FORMAT = "sphref-rates"
+RATES_VERSION = 1
+ACCELERATION_PARTS = ("pressure", "deviatoric_stress", "artificial_viscosity", "artificial_stress", "contact",
+                      "total_lagrangian", "gravity")
+DENSITY_RATE_PARTS = ("same_body", "contact", "total_lagrangian")
+STRESS_RATE_PARTS = ("elastic", "rotation")
+
+
+def oracle_neighbours(particles):
+    """A neighbour list without a Verlet skin: every pair it gives is closer than 2h."""
+    return NeighbourList.for_particles(particles, skin=0.0)
+
+
+def rate_terms(particles, settings):
+    """The rates of ``particles`` (at their current state) and their parts, as a dict of float64 arrays.
+
+    Keys: ``dvdt`` (N, d) and ``dvdt_PART`` for each of :data:`ACCELERATION_PARTS`; ``drhodt`` (N,)
+    and ``drhodt_PART`` for :data:`DENSITY_RATE_PARTS`; ``L``, ``eps_dot``, ``Omega`` (N, 3, 3);
+    ``dSdt`` and ``dSdt_PART`` for :data:`STRESS_RATE_PARTS` (N, 3, 3); ``viscous_power``,
+    ``artificial_stress_power``, ``hourglass_power`` (); the pair list ``pair_i``, ``pair_j``, ``pair_r``,
+    ``pair_W`` (P,), ``pair_gradW`` (P, d), ``pair_same_body`` (P,); and the radial return of the
+    state's S, ``return_S`` (N, 3, 3), ``return_delta_eps_p`` and ``return_sigma_y`` (N,).
+    """
+    p, s = particles, settings
+    total = evaluate_rates(p, p.x, p.v, p.rho, p.S, s, oracle_neighbours(p))
+    pairs = total.pairs
+    same, contact = pairs.subset(pairs.same_body), pairs.subset(~pairs.same_body)
+    P = equations.pressure(p.rho, p.rho0, p.c0)  # Eq. (10)
+    sigma = equations.stress_tensor(P, p.S)  # Eq. (5)
+    no_stress = np.zeros_like(sigma)
+
+    def momentum(part_pairs, part_sigma, Pi=None, artificial_stress_term=None):  # Eq. (6) on some pairs
+        return equations.acceleration(part_pairs, p.m, p.rho, part_sigma, P, Pi, None, artificial_stress_term)
+
+    def viscosity(part_pairs):
+        if not s.viscosity:
+            return None
+        v_ab = equations.pair_velocity(part_pairs, p.v)
+        return equations.artificial_viscosity(part_pairs, v_ab, p.rho, p.c0, p.h, s.alpha, s.beta)
+
+    def zero():
+        return np.zeros((p.n, p.dim))
+
+    dvdt = {
+        "pressure": momentum(same, equations.stress_tensor(P, np.zeros_like(p.S))),
+        "deviatoric_stress": momentum(same, equations.stress_tensor(np.zeros_like(P), p.S)),
+        "artificial_viscosity": zero() if not s.viscosity else momentum(same, no_stress, Pi=viscosity(same)),
+        "artificial_stress": zero(),
+        "contact": momentum(contact, sigma, Pi=viscosity(contact)),
+        "total_lagrangian": zero(),
+        "gravity": zero() if s.gravity is None else np.broadcast_to(s.gravity, (p.n, p.dim)).copy(),
+    }
+    if s.artificial_stress_epsilon is not None:
+        R = equations.artificial_stress(sigma, p.rho, s.artificial_stress_epsilon, p.dim)
+        term = equations.artificial_stress_pair_term(same, R, s.W_dx, s.artificial_stress_exponent,
+                                                     only_where_tensile=s.skip_inactive_physics)
+        dvdt["artificial_stress"] = momentum(same, no_stress, artificial_stress_term=term)
+    drhodt = {"same_body": equations.density_rate(same, p.m, equations.pair_velocity(same, p.v), P),
+              "contact": equations.density_rate(contact, p.m, equations.pair_velocity(contact, p.v), P),
+              "total_lagrangian": np.zeros(p.n)}
+    if s.reference is not None:
+        inside = total_lagrangian_rates(p, p.x, p.v, p.rho, sigma, s)
+        dvdt["total_lagrangian"], drhodt["total_lagrangian"] = inside.dvdt, inside.drhodt
+    for part in dvdt.values():
+        part[p.fixed] = 0.0  # Sec. 3, as in evaluate_rates
+    eps_dot, Omega = equations.strain_rate(total.L), equations.rotation_rate(total.L)  # Eqs. (8), (9)
+    dSdt = {"elastic": equations.deviatoric_stress_rate(np.zeros_like(p.S), eps_dot, Omega, p.G),  # Eq. (7)
+            "rotation": equations.deviatoric_stress_rate(p.S, np.zeros_like(eps_dot), Omega, p.G)}
+    returned = returned_particles(p, s)
+    mapping = radial_return(p.S[returned], p.sigma_y[returned], p.G[returned], p.H[returned])  # Eqs. (12)-(16)
+    return_S, return_delta_eps_p, return_sigma_y = p.S.copy(), np.zeros(p.n), p.sigma_y.copy()
+    return_S[returned], return_delta_eps_p[returned], return_sigma_y[returned] = mapping
+    terms = {
+        "dvdt": total.dvdt, **{f"dvdt_{name}": dvdt[name] for name in ACCELERATION_PARTS},
+        "drhodt": total.drhodt, **{f"drhodt_{name}": drhodt[name] for name in DENSITY_RATE_PARTS},
+        "L": total.L, "eps_dot": eps_dot, "Omega": Omega,
+        "dSdt": total.dSdt, **{f"dSdt_{name}": dSdt[name] for name in STRESS_RATE_PARTS},
+        "viscous_power": np.array(total.viscous_power), "artificial_stress_power": np.array(total.artificial_stress_power),
+        "hourglass_power": np.array(total.hourglass_power),
+        "pair_i": pairs.i, "pair_j": pairs.j, "pair_r": pairs.r_ab, "pair_W": pairs.W_ab,
+        "pair_gradW": np.ascontiguousarray(pairs.gradW_ab.T), "pair_same_body": pairs.same_body,
+        "return_S": return_S, "return_delta_eps_p": return_delta_eps_p, "return_sigma_y": return_sigma_y,
+    }
+    return {name: value if value.dtype.kind in "biu" else np.asarray(value, dtype=np.float64)
+            for name, value in terms.items()}
+
+
+def write_rates(path, terms, dx):
+    """Write the rates file ``path`` (atomically) from :func:`rate_terms`; ``dx`` is the state's lattice spacing."""
+    io.write_npz(path, {"format": np.array(RATES_FORMAT), "format_version": np.array(RATES_VERSION),
+                        "dx": np.array(dx), **terms})
+
+
+def read_rates(path):
+    """The fields of a rates file, as a dict; :class:`sphref.state.StateError` if it is not one."""
+    fields = load_fields(path)
+    check_header(fields, path, RATES_FORMAT, RATES_VERSION)
+    return fields
+
+
+def fixed_steps(particles, settings, n_steps, dt):
+    """Advance ``particles`` in place by ``n_steps`` Improved Euler steps of the fixed ``dt`` (Sec. 2.3),
+    with a neighbour list without skin; returns the step records."""
+    neighbours = oracle_neighbours(particles)
+    return [improved_euler_step(particles, settings, cfl=None, neighbours=neighbours, dt=dt) for _ in range(n_steps)]

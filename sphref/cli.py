@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sphref import io, oracle, plot, vtk
+from sphref import compare, io, oracle, plot, vtk
 from sphref.integrator import RateSettings
 from sphref.particles import build_particles
 from sphref.scene import BUILTIN_SCENES, SceneError, builtin_scene_text, load_scene
@@ -259,6 +259,25 @@ def command_step(args):
     return 0
 
 
+def command_compare(args):
+    out = _output_file(args.json, args.overwrite) if args.json else None
+    rows, tolerances = compare.compare_files(args.a, args.b, args.profile)
+    results = [(row, tolerances.get(row.field, 0.0), row.error <= tolerances.get(row.field, 0.0)) for row in rows]
+    print(f"{'field':28s} {'error':>10s} {'tolerance':>10s}  {'relative to':28s} result")
+    for row, tolerance, passed in results:
+        print(f"{row.field:28s} {row.error:10.3e} {tolerance:10.3e}  {row.relative_to:28s} {'pass' if passed else 'FAIL'}")
+    failed = [row.field for row, _, passed in results if not passed]
+    print(f"{len(results) - len(failed)} of {len(results)} fields within the {args.profile} profile"
+          + (f"; beyond it: {', '.join(failed)}" if failed else ""))
+    if out:
+        finite = lambda value: value if np.isfinite(value) else None  # noqa: E731
+        io.write_json(out, {"a": str(args.a), "b": str(args.b), "profile": args.profile, "passed": not failed,
+                            "fields": [{"field": row.field, "error": finite(row.error), "tolerance": tolerance,
+                                        "relative_to": row.relative_to, "passed": passed}
+                                       for row, tolerance, passed in results]})
+    return 1 if failed else 0
+
+
 def _positive_integer(text):
     value = int(text) if text.strip().lstrip("+").isdigit() else 0
     if value < 1:
@@ -354,6 +373,15 @@ def build_parser():
     step_parser.add_argument("--out", required=True, metavar="OUT.npz", help="the state file to write")
     step_parser.add_argument("--overwrite", action="store_true", help="replace an existing --out")
     step_parser.set_defaults(handler=command_step)
+
+    compare_parser = commands.add_parser("compare", help="compare two state files or two rates files field by field")
+    compare_parser.add_argument("a", metavar="A.npz", help="the reference (its values set every scale)")
+    compare_parser.add_argument("b", metavar="B.npz", help="the file checked against it")
+    compare_parser.add_argument("--profile", default="fp64", choices=["fp64", "fp32"],
+                                help="tolerance profile (docs/oracle.md; default fp64)")
+    compare_parser.add_argument("--json", metavar="OUT.json", help="also write the comparison as JSON")
+    compare_parser.add_argument("--overwrite", action="store_true", help="replace an existing --json")
+    compare_parser.set_defaults(handler=command_compare)
     return parser
 
 
@@ -362,7 +390,7 @@ def main(argv=None):
     try:
         with np.errstate(all="ignore"):  # an overflow on the way to a NaN: the health checks say it in one line
             return args.handler(args)
-    except (SceneError, OutputError, ResumeError, vtk.ExportError, StateError) as error:
+    except (SceneError, OutputError, ResumeError, vtk.ExportError, StateError, compare.CompareError) as error:
         say(f"error: {error}")
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (`sphref scenes | head`): nothing more to say

@@ -24,7 +24,7 @@ from sphref import equations, io
 from sphref.integrator import evaluate_rates, improved_euler_step, returned_particles, total_lagrangian_rates
 from sphref.neighbours import NeighbourList
 from sphref.plasticity import radial_return
-from sphref.state import check_header, load_fields
+from sphref.state import StateError, check_header, load_fields
 
 RATES_FORMAT = "sphref-rates"
 RATES_VERSION = 1
@@ -119,10 +119,34 @@ def write_rates(path, terms, dx):
                         "dx": np.array(dx), **terms})
 
 
+def rates_shapes():
+    """Every field of a rates file and its shape, in terms of N (particles), d (dimension) and P (pairs)."""
+    particle_vector, particle_scalar, tensor = ("N", "d"), ("N",), ("N", 3, 3)
+    return {"dx": (), "dvdt": particle_vector, **{f"dvdt_{part}": particle_vector for part in ACCELERATION_PARTS},
+            "drhodt": particle_scalar, **{f"drhodt_{part}": particle_scalar for part in DENSITY_RATE_PARTS},
+            "L": tensor, "eps_dot": tensor, "Omega": tensor, "dSdt": tensor, **{f"dSdt_{part}": tensor for part in STRESS_RATE_PARTS},
+            "viscous_power": (), "artificial_stress_power": (), "hourglass_power": (),
+            "pair_i": ("P",), "pair_j": ("P",), "pair_r": ("P",), "pair_W": ("P",), "pair_gradW": ("P", "d"),
+            "pair_same_body": ("P",), "return_S": tensor, "return_delta_eps_p": particle_scalar,
+            "return_sigma_y": particle_scalar}
+
+
 def read_rates(path):
-    """The fields of a rates file, as a dict; :class:`sphref.state.StateError` if it is not one."""
+    """The fields of a rates file, as a dict; :class:`sphref.state.StateError` if it is not one, or a
+    field is missing or has the wrong shape."""
     fields = load_fields(path)
     check_header(fields, path, RATES_FORMAT, RATES_VERSION)
+    shapes = rates_shapes()
+    for name in shapes:
+        if name not in fields:
+            raise StateError(f"'{path}' has no field '{name}'")
+    if fields["dvdt"].ndim != 2:
+        raise StateError(f"'{path}': field 'dvdt' has shape {fields['dvdt'].shape}, not (N, d)")
+    sizes = {"N": fields["dvdt"].shape[0], "d": fields["dvdt"].shape[1], "P": fields["pair_i"].reshape(-1).shape[0]}
+    for name, shape in shapes.items():
+        wanted = tuple(sizes.get(k, k) for k in shape)
+        if fields[name].shape != wanted:
+            raise StateError(f"'{path}': field '{name}' has shape {fields[name].shape}, not {wanted}")
     return fields
 
 

@@ -96,7 +96,7 @@ def check_header(fields, path, format_name, version):
         raise StateError(f"'{path}' has format_version {fields['format_version']}; this sphref reads version {version}")
 
 
-def _check_fields(fields, path):
+def check_state_fields(fields, path):
     """Every field present, with its shape and kind of value."""
     check_header(fields, path, FORMAT, FORMAT_VERSION)
     expected = HEADER_FIELDS | PARTICLE_FIELDS | SETTINGS_FIELDS
@@ -133,7 +133,7 @@ def read_state(path):
     """The :class:`Particles` and :class:`RateSettings` a state file holds; :class:`StateError` if it
     is unreadable, of another format or version, or a field is missing or malformed."""
     fields = load_fields(path)
-    _check_fields(fields, path)
+    check_state_fields(fields, path)
     floats = {name: np.asarray(fields[name], dtype=float) for name in PARTICLE_FIELDS
               if name not in BOOLEAN_FIELDS and name != "body"}
     members = fields["total_lagrangian"].astype(bool)

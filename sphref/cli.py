@@ -241,18 +241,30 @@ def command_rates(args):
     return 0
 
 
-def command_step(args):
-    particles, settings, out = _read_state_for(args)
-    try:
-        oracle.fixed_steps(particles, settings, args.steps, args.dt)
-    except ValueError as error:
-        raise StateError(f"'{args.state}': {error}") from None
+def _first_non_finite(particles):
+    """(field, particle) of the first non-finite value of the evolving state (sigma_y may be inf), or None."""
     for name in io.EVOLVING_FIELDS:
         values = getattr(particles, name)
-        bad = ~np.isfinite(values) if name != "sigma_y" else np.isnan(values)
+        bad = np.isnan(values) if name == "sigma_y" else ~np.isfinite(values)
         if bad.any():
-            say(f"error: {name} of particle {int(np.argwhere(bad)[0][0])} is not finite after {args.steps} steps of "
-                f"dt = {args.dt:g} s (too large a time step?); nothing written")
+            return name, int(np.argwhere(bad)[0][0])
+    return None
+
+
+def command_step(args):
+    particles, settings, out = _read_state_for(args)
+    for step in range(1, args.steps + 1):
+        try:
+            oracle.fixed_steps(particles, settings, 1, args.dt)
+        except ValueError as error:  # two particles at one position, or a position no longer finite
+            if step == 1 and _first_non_finite(particles) is None:
+                raise StateError(f"'{args.state}': {error}") from None
+            say(f"error: step {step} of dt = {args.dt:g} s failed ({error}); nothing written")
+            return EXIT_RUN_FAILED
+        bad = _first_non_finite(particles)
+        if bad:
+            say(f"error: {bad[0]} of particle {bad[1]} is not finite after step {step} of dt = {args.dt:g} s "
+                "(too large a time step?); nothing written")
             return EXIT_RUN_FAILED
     write_state(out, particles, settings)
     print(f"wrote {out}: {particles.n} particles after {args.steps} steps of dt = {args.dt:g} s")

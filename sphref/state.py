@@ -85,15 +85,22 @@ def load_fields(path):
         raise StateError(f"'{path}' is not a readable .npz file ({error})") from None
 
 
+def _shown(value):
+    """A field's value for a one-line message: a scalar as it is, anything else by its shape."""
+    return str(value) if value.shape == () else f"an array of shape {value.shape}"
+
+
 def check_header(fields, path, format_name, version):
     """Raise :class:`StateError` unless ``fields`` carry ``format_name`` at ``version``."""
     for name in ("format", "format_version"):
         if name not in fields:
             raise StateError(f"'{path}' has no field '{name}': not a {format_name} file")
-    if str(fields["format"]) != format_name:
-        raise StateError(f"'{path}' is a '{fields['format']}' file, not '{format_name}'")
-    if fields["format_version"].shape != () or int(fields["format_version"]) != version:
-        raise StateError(f"'{path}' has format_version {fields['format_version']}; this sphref reads version {version}")
+    if fields["format"].shape != () or str(fields["format"]) != format_name:
+        raise StateError(f"'{path}' is a '{_shown(fields['format'])}' file, not '{format_name}'")
+    if (fields["format_version"].shape != () or fields["format_version"].dtype.kind not in "iu"
+            or int(fields["format_version"]) != version):
+        raise StateError(f"'{path}' has format_version {_shown(fields['format_version'])}; "
+                         f"this sphref reads version {version}")
 
 
 def check_state_fields(fields, path):
@@ -115,10 +122,18 @@ def check_state_fields(fields, path):
         if array.dtype.kind not in kind and not (kind == "f" and array.dtype.kind in "iu"):
             raise StateError(f"'{path}': field '{name}' has dtype {array.dtype}, not {_KIND_NAMES[kind]}")
     if int(fields["dimension"]) != sizes["d"] or sizes["d"] not in (1, 2, 3):
-        raise StateError(f"'{path}': field 'dimension' is {fields['dimension']} but 'x' has {sizes['d']} columns")
+        raise StateError(f"'{path}': field 'dimension' is {_shown(fields['dimension'])} but 'x' has {sizes['d']} columns")
     for name in ("h", "dx"):
         if not float(fields[name]) > 0.0:
-            raise StateError(f"'{path}': field '{name}' must be positive, not {fields[name]}")
+            raise StateError(f"'{path}': field '{name}' must be positive, not {_shown(fields[name])}")
+    for name in (*PARTICLE_FIELDS, *SETTINGS_FIELDS, "h", "dx"):
+        values = fields[name]
+        if values.dtype.kind == "f" and (np.isnan(values).any() if name == "sigma_y" else not np.isfinite(values).all()):
+            raise StateError(f"'{path}': field '{name}' holds a value that is not finite"
+                             + (" (inf is allowed: it means cannot yield)" if name == "sigma_y" else ""))
+    for name in ("rho", "m", "rho0"):
+        if not np.all(fields[name] > 0):
+            raise StateError(f"'{path}': field '{name}' must be positive everywhere")
     if np.any(fields["body"] < 0) or np.any(fields["body"] >= sizes["B"]):
         raise StateError(f"'{path}': field 'body' holds a body number outside 0..{sizes['B'] - 1}")
     if fields["total_lagrangian"].any():
@@ -127,6 +142,11 @@ def check_state_fields(fields, path):
         if fields[REFERENCE_FIELD].shape != (sizes["N"], sizes["d"]):
             raise StateError(f"'{path}': field '{REFERENCE_FIELD}' has shape {fields[REFERENCE_FIELD].shape}, "
                              f"not {(sizes['N'], sizes['d'])}")
+        if not np.isfinite(fields[REFERENCE_FIELD]).all():
+            raise StateError(f"'{path}': field '{REFERENCE_FIELD}' holds a value that is not finite")
+        members = fields[REFERENCE_FIELD][fields["total_lagrangian"]]
+        if len(np.unique(members, axis=0)) < len(members):
+            raise StateError(f"'{path}': two total-Lagrangian particles share a position in '{REFERENCE_FIELD}'")
 
 
 def read_state(path):

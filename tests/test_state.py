@@ -6,6 +6,8 @@ Every snapshot of ``sphref run`` is a state file, and the run's old readers stil
 import dataclasses
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 import pytest
 
 from helpers import COARSE, lattice
@@ -121,3 +123,35 @@ def test_every_snapshot_of_a_run_is_a_state_file_and_old_readers_still_read_it(t
     snapshot = io.read_snapshot(last)
     assert float(snapshot["time"]) == result.summary["time"] and io.read_run_state(last) is not None
     assert set(load_fields(last)) >= {"time", "step", "run_state", *io.SNAPSHOT_FIELDS}
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda f: f["x"].__setitem__((3, 0), np.nan), "field 'x' holds a value that is not finite"),
+    (lambda f: f["sigma_y"].__setitem__(0, np.nan), "inf is allowed"),
+    (lambda f: f["rho"].__setitem__(0, -1.0), "field 'rho' must be positive"),
+    (lambda f: f.update(alpha=np.array(np.inf)), "field 'alpha' holds a value that is not finite"),
+])
+def test_a_state_that_is_not_finite_or_has_no_positive_density_is_refused(tmp_path, change, message):
+    p, settings = scene_state()
+    fields = state_arrays(p, settings)
+    fields = {name: value.copy() for name, value in fields.items()}
+    change(fields)
+    with pytest.raises(StateError, match=message):
+        read_state(write_fields(tmp_path / "bad.npz", fields))
+
+
+@settings(max_examples=60, deadline=None)
+@given(field=st.sampled_from(sorted(state_arrays(*scene_state()))),
+       replacement=st.sampled_from(["text", "empty", "scalar", "nan", "negative", "matrix", "bool"]))
+def test_any_one_corrupted_field_is_read_or_refused_in_one_line(tmp_path_factory, field, replacement):
+    p, settings = scene_state()
+    fields = state_arrays(p, settings)
+    value = fields[field]
+    fields[field] = {"text": np.array("garbage"), "empty": np.zeros(0), "scalar": np.array(1.5),
+                     "nan": np.full(value.shape, np.nan), "negative": -np.ones(value.shape),
+                     "matrix": np.ones((2, 2)), "bool": np.ones(value.shape, dtype=bool)}[replacement]
+    path = write_fields(tmp_path_factory.mktemp("corrupt") / "state.npz", fields)
+    try:
+        read_state(path)
+    except StateError as error:
+        assert "\n" not in str(error) and str(error)

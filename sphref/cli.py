@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sphref import compare, io, oracle, plot, vtk
+from sphref import compare, conformance, io, oracle, plot, vtk
 from sphref.integrator import RateSettings
 from sphref.particles import build_particles
 from sphref.scene import BUILTIN_SCENES, SceneError, builtin_scene_text, load_scene
@@ -290,6 +290,44 @@ def command_compare(args):
     return 1 if failed else 0
 
 
+def command_conformance_write(args):
+    target = Path(args.directory)
+    if target.exists() and not target.is_dir():
+        raise OutputError(f"'{target}' is a file, not a directory")
+    if target.is_dir() and any(target.iterdir()) and not args.overwrite:
+        raise OutputError(f"'{target}' already holds files: pass --overwrite to replace them, or choose another DIR")
+    scratch = target.with_name(target.name + ".writing")
+    try:
+        shutil.rmtree(scratch, ignore_errors=True)
+        scratch.mkdir(parents=True)
+    except OSError as error:
+        raise OutputError(f"cannot write to '{target}': {error.strerror}") from None
+    try:
+        manifest = conformance.write_suite(scratch)
+    except BaseException:
+        shutil.rmtree(scratch, ignore_errors=True)
+        raise
+    io.install_directory(scratch, target)
+    print(f"wrote {target}/: {len(manifest['cases'])} cases, each a state.npz and sphref's answers "
+          f"{', '.join(conformance.ANSWERS)}; {conformance.MANIFEST} gives each case's dt")
+    return 0
+
+
+def command_conformance_check(args):
+    out = _output_file(args.json, args.overwrite) if args.json else None
+    if not Path(args.outputs).is_dir():
+        raise OutputError(f"--outputs '{args.outputs}' is not a directory")
+    outcomes = conformance.check_suite(args.directory, args.outputs, args.profile)
+    for outcome in outcomes:
+        print(f"{outcome.case:30s} {outcome.answer:14s} {'pass' if outcome.passed else 'FAIL'}  {outcome.detail}")
+    failed = [o for o in outcomes if not o.passed]
+    print(f"{len(outcomes) - len(failed)} of {len(outcomes)} answers within the {args.profile} profile")
+    if out:
+        io.write_json(out, {"suite": str(args.directory), "outputs": str(args.outputs), "profile": args.profile,
+                            "passed": not failed, "answers": [vars(o) for o in outcomes]})
+    return 1 if failed else 0
+
+
 def _positive_integer(text):
     value = int(text) if text.strip().lstrip("+").isdigit() else 0
     if value < 1:
@@ -394,6 +432,22 @@ def build_parser():
     compare_parser.add_argument("--json", metavar="OUT.json", help="also write the comparison as JSON")
     compare_parser.add_argument("--overwrite", action="store_true", help="replace an existing --json")
     compare_parser.set_defaults(handler=command_compare)
+
+    conformance_parser = commands.add_parser("conformance", help="canonical cases with sphref's answers, and the "
+                                                                 "check of another solver's (docs/oracle.md)")
+    suite_commands = conformance_parser.add_subparsers(dest="suite_command", required=True)
+    write_parser = suite_commands.add_parser("write", help="write the cases and sphref's answers into DIR")
+    write_parser.add_argument("directory", metavar="DIR")
+    write_parser.add_argument("--overwrite", action="store_true", help="replace a DIR that already holds files")
+    write_parser.set_defaults(handler=command_conformance_write)
+    check_parser = suite_commands.add_parser("check", help="compare another solver's answers with those in DIR")
+    check_parser.add_argument("directory", metavar="DIR", help="a suite written by `sphref conformance write`")
+    check_parser.add_argument("--outputs", required=True, metavar="OUTPUTS",
+                              help="the other solver's answers, as OUTPUTS/CASE/rates.npz, step_1.npz, ...")
+    check_parser.add_argument("--profile", default="fp64", choices=["fp64", "fp32"], help="tolerance profile")
+    check_parser.add_argument("--json", metavar="OUT.json", help="also write the outcomes as JSON")
+    check_parser.add_argument("--overwrite", action="store_true", help="replace an existing --json")
+    check_parser.set_defaults(handler=command_conformance_check)
     return parser
 
 
@@ -402,7 +456,8 @@ def main(argv=None):
     try:
         with np.errstate(all="ignore"):  # an overflow on the way to a NaN: the health checks say it in one line
             return args.handler(args)
-    except (SceneError, OutputError, ResumeError, vtk.ExportError, StateError, compare.CompareError) as error:
+    except (SceneError, OutputError, ResumeError, vtk.ExportError, StateError, compare.CompareError,
+            conformance.SuiteError) as error:
         say(f"error: {error}")
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (`sphref scenes | head`): nothing more to say

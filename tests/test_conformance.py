@@ -1,0 +1,153 @@
+"""The conformance suite (sphref/conformance.py): each case shows the physics it is for, sphref in
+another particle order passes it, and a wrong, missing or unreadable answer fails by name."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from sphref import cli, conformance, io, oracle
+from sphref.state import read_state, state_arrays, write_state
+from verification.oracle_profiles import permuted, unpermuted
+
+
+@pytest.fixture(scope="module")
+def suite(tmp_path_factory):
+    directory = tmp_path_factory.mktemp("suite") / "suite"
+    assert cli.main(["conformance", "write", str(directory)]) == 0
+    return directory
+
+
+def rates(suite, case):
+    return oracle.read_rates(suite / case / "rates.npz")
+
+
+def largest(values):
+    return float(np.max(np.abs(values)))
+
+
+def test_the_manifest_lists_every_case_with_its_answers(suite):
+    manifest = conformance.read_manifest(suite)
+    assert [case["name"] for case in manifest["cases"]] == [case.name for case in conformance.CASES]
+    for case in manifest["cases"]:
+        assert case["dt"] > 0 and all((suite / case["name"] / answer).is_file() for answer in case["answers"])
+        assert read_state(suite / case["name"] / "state.npz")[0].n == case["particles"]
+
+
+def test_each_case_shows_the_physics_it_is_for(suite):
+    rotation = rates(suite, "rigid-rotation")
+    state = read_state(suite / "rigid-rotation" / "state.npz")[0]
+    inside = np.linalg.norm(state.x, axis=1) < 0.02  # a full kernel support around them
+    assert largest(rotation["eps_dot"][inside]) < 1e-10 * largest(rotation["Omega"][inside])
+    shear = rates(suite, "simple-shear")
+    assert largest(shear["dSdt_rotation"]) > 0.01 * largest(shear["dSdt_elastic"])
+    for case, hardening in (("yield-perfectly-plastic", False), ("yield-with-hardening", True)):
+        answer, before = rates(suite, case), read_state(suite / case / "state.npz")[0]
+        assert np.all(answer["return_delta_eps_p"] > 0)
+        assert np.any(answer["return_sigma_y"] > before.sigma_y) == hardening
+        assert read_state(suite / case / "step_10.npz")[0].eps_p.min() > 0
+    szz = rates(suite, "plane-strain-szz")
+    assert largest(szz["dSdt"][:, 2, 2]) > 0 and largest(szz["eps_dot"][:, 2, 2]) == 0
+    approaching, parting = rates(suite, "contact-approaching"), rates(suite, "contact-parting")
+    assert largest(approaching["dvdt_contact"]) > 0 and largest(approaching["drhodt_contact"]) > 0
+    assert largest(parting["dvdt_contact"]) == 0 and largest(parting["drhodt_contact"]) == 0
+    assert not parting["pair_same_body"].all()
+    column, fixed = rates(suite, "fixed-rows"), read_state(suite / "fixed-rows" / "state.npz")[0].fixed
+    assert fixed.any() and not column["dvdt"][fixed].any() and column["dvdt_gravity"][~fixed].any()
+    assert not read_state(suite / "fixed-rows" / "step_10.npz")[0].v[fixed].any()
+    assert largest(rates(suite, "artificial-stress-in-tension")["dvdt_artificial_stress"]) > 0
+    assert largest(rates(suite, "total-lagrangian")["dvdt_total_lagrangian"]) > 0
+    assert rates(suite, "perturbed-lattice-3d")["dvdt"].shape[1] == 3
+
+
+def sphref_in_another_order(suite, outputs):
+    """Answer every case as another solver would: sphref, with the particles in a random order."""
+    generator = np.random.default_rng(7)
+    for case in conformance.read_manifest(suite)["cases"]:
+        particles, settings = read_state(suite / case["name"] / "state.npz")
+        order = generator.permutation(particles.n)
+        (outputs / case["name"]).mkdir(parents=True)
+        io.write_npz(outputs / "permuted.npz", permuted(state_arrays(particles, settings), order))
+        particles, settings = read_state(outputs / "permuted.npz")
+        terms = unpermuted(oracle.rate_terms(particles, settings), order, particles.n)
+        oracle.write_rates(outputs / case["name"] / "rates.npz", terms, particles.dx)
+        for steps, done in ((1, 0), (10, 1)):
+            oracle.fixed_steps(particles, settings, steps - done, case["dt"])
+            io.write_npz(outputs / case["name"] / f"step_{steps}.npz",
+                         unpermuted(state_arrays(particles, settings), order, particles.n))
+
+
+def test_sphref_in_another_particle_order_passes_and_a_wrong_answer_fails_by_name(suite, tmp_path, capsys):
+    outputs = tmp_path / "outputs"
+    sphref_in_another_order(suite, outputs)
+    assert cli.main(["conformance", "check", str(suite), "--outputs", str(outputs), "--json", str(tmp_path / "c.json")]) == 0
+    assert "36 of 36 answers within the fp64 profile" in capsys.readouterr().out
+    assert json.loads((tmp_path / "c.json").read_text())["passed"]
+
+    fields = oracle.read_rates(outputs / "simple-shear" / "rates.npz")
+    fields["dSdt_rotation"] = -fields["dSdt_rotation"]
+    io.write_npz(outputs / "simple-shear" / "rates.npz", fields)
+    (outputs / "fixed-rows" / "step_10.npz").unlink()
+    (outputs / "contact-parting" / "step_1.npz").write_text("junk")
+    assert cli.main(["conformance", "check", str(suite), "--outputs", str(outputs)]) == 1
+    failing = [line for line in capsys.readouterr().out.splitlines() if " FAIL " in line]
+    assert len(failing) == 3
+    assert failing[0].split()[:2] == ["simple-shear", "rates.npz"] and "dSdt_rotation" in failing[0]
+    assert "dvdt" not in failing[0].replace("dSdt", "")
+    assert "unreadable" in failing[1] and "contact-parting" in failing[1]
+    assert failing[2].split()[:2] == ["fixed-rows", "step_10.npz"] and failing[2].endswith("missing")
+
+
+def one_line_error(capsys, text):
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("sphref: error:") and text in err, err
+
+
+def test_write_refuses_a_directory_that_holds_files(suite, tmp_path, capsys):
+    (tmp_path / "taken").mkdir()
+    (tmp_path / "taken" / "keep.txt").write_text("keep")
+    assert cli.main(["conformance", "write", str(tmp_path / "taken")]) == 2
+    one_line_error(capsys, "already holds files")
+    assert [p.name for p in (tmp_path / "taken").iterdir()] == ["keep.txt"]
+    (tmp_path / "file").write_text("x")
+    assert cli.main(["conformance", "write", str(tmp_path / "file")]) == 2
+    one_line_error(capsys, "is a file")
+
+
+@pytest.mark.parametrize("spoil, message", [
+    (lambda directory: (directory / "manifest.json").unlink(), "holds no readable manifest.json"),
+    (lambda directory: (directory / "manifest.json").write_text("[1, 2]"), "is not a sphref-conformance manifest"),
+    (lambda directory: (directory / "manifest.json").write_text(json.dumps(
+        {"format": "sphref-conformance", "format_version": 7, "cases": []})), "format_version 7"),
+    (lambda directory: (directory / "simple-shear" / "rates.npz").unlink(), "has no simple-shear/rates.npz"),
+    (lambda directory: (directory / "simple-shear" / "rates.npz").write_text("junk"), "own answer is unreadable"),
+])
+def test_check_of_a_broken_suite_is_one_line_and_exit_2(suite, tmp_path, capsys, spoil, message):
+    broken = tmp_path / "broken"
+    shutil.copytree(suite, broken)
+    spoil(broken)
+    assert cli.main(["conformance", "check", str(broken), "--outputs", str(suite), "--json", str(tmp_path / "c.json")]) == 2
+    one_line_error(capsys, message)
+    assert not (tmp_path / "c.json").exists()
+
+
+def test_check_needs_an_outputs_directory(suite, tmp_path, capsys):
+    assert cli.main(["conformance", "check", str(suite), "--outputs", str(tmp_path / "none")]) == 2
+    one_line_error(capsys, "is not a directory")
+    with pytest.raises(SystemExit) as exited:
+        cli.main(["conformance", "check", str(suite)])
+    assert exited.value.code == 2
+    one_line_error(capsys, "--outputs")
+
+
+def test_the_suite_answers_are_sphrefs_own(suite):
+    particles, settings = read_state(suite / "yield-with-hardening" / "state.npz")
+    written = rates(suite, "yield-with-hardening")
+    for name, value in oracle.rate_terms(particles, settings).items():
+        assert np.array_equal(written[name], value), name
+    dt = conformance.read_manifest(suite)["cases"][5]["dt"]
+    oracle.fixed_steps(particles, settings, 1, dt)
+    write_state(suite.parent / "mine.npz", particles, settings)
+    assert np.array_equal(read_state(suite.parent / "mine.npz")[0].S,
+                          read_state(suite / "yield-with-hardening" / "step_1.npz")[0].S)

@@ -1,11 +1,11 @@
 """The ``sphref`` command: ``run``, ``scenes``, ``sweep``, ``verify``, ``export``, and the answer key's
-``rates``, ``step`` and ``compare`` (docs/oracle.md).
+``rates``, ``step``, ``compare`` and ``conformance`` (docs/oracle.md).
 
 Exit status: 0 on success, 2 for bad input (with a one-line error naming the problem), 3 when a run
 stops because a non-finite value appeared or a health check stopped it (its files up to then are
 kept), 128 + the signal's number (130 for SIGINT, 143 for SIGTERM) when a run is interrupted (its
 files up to then are kept, summary status "interrupted"), 1 when a verification check fails or
-``sphref compare`` finds a field beyond its tolerance.
+``sphref compare`` or ``sphref conformance check`` finds an answer beyond its tolerance.
 """
 
 import argparse

@@ -43,7 +43,16 @@ PROPERTIES = {
 }
 
 components = st.floats(min_value=-1.0, max_value=1.0, allow_nan=False)
-trial_stresses = st.tuples(*[components] * 6).filter(lambda c: sum(x * x for x in c) > 1e-6)
+
+
+def _deviatoric_norm_squared(c):
+    """|dev A|^2 of the symmetric A with components c = (xx, yy, zz, xy, xz, yz)."""
+    mean = (c[0] + c[1] + c[2]) / 3.0
+    return sum((x - mean) ** 2 for x in c[:3]) + 2.0 * sum(x * x for x in c[3:])
+
+
+# a trial with no deviatoric part (xx = yy = zz, no shear) has sigma_vm = 0 and no direction to return along
+trial_stresses = st.tuples(*[components] * 6).filter(lambda c: _deviatoric_norm_squared(c) > 1e-6)
 magnitudes = st.floats(min_value=3.0, max_value=10.0)  # log10 of the stress scale (Pa)
 shear_moduli = st.floats(min_value=6.0, max_value=11.5)  # log10 G (Pa)
 hardening_moduli = st.one_of(st.just(0.0), st.floats(min_value=3.0, max_value=11.5).map(lambda e: 10.0**e))

@@ -103,7 +103,8 @@ def state_rows(a, b):
     if any(a[name].shape != b[name].shape for name in STATE_CONSTANTS):  # gravity on in one, off in the other
         constants = np.inf
     rows.append(Row("constants", constants, "themselves"))
-    equal = all(np.array_equal(a[name], b[name]) for name in STATE_FLAGS)
+    flags = STATE_FLAGS + (("material",) if "material" in a and "material" in b else ())
+    equal = all(np.array_equal(a[name], b[name]) for name in flags)
     rows.append(Row("flags", 0.0 if equal else np.inf, "equal"))
     return rows
 

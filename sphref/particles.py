@@ -50,6 +50,8 @@ class Particles:
     dx: float
     body_names: tuple
     total_lagrangian: np.ndarray | None = None  # (N,) bool: in a total-Lagrangian body; None: none are
+    material: np.ndarray | None = None  # (N,) int, index into ``material_names``; None: not known
+    material_names: tuple = ()
 
     @property
     def n(self):
@@ -188,4 +190,6 @@ def build_particles(scene):
         dx=dx,
         body_names=tuple(scene.bodies),
         total_lagrangian=np.concatenate(columns["total_lagrangian"]),
+        material=material,
+        material_names=tuple(material_names),
     )

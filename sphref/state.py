@@ -39,6 +39,7 @@ BOOLEAN_FIELDS = ("fixed", "plastic", "total_lagrangian", "artificial_stress", "
 INTEGER_FIELDS = ("format_version", "dimension", "body")
 TEXT_FIELDS = ("format", "units", "body_names")
 REFERENCE_FIELD = "reference_x"  # (N, d), present when some body is total-Lagrangian
+MATERIAL_FIELDS = ("material", "material_names")  # (N,) int and (M,) text, present when the materials are known
 _KIND_NAMES = {"b": "bool", "iu": "integer", "U": "text", "f": "float"}
 
 
@@ -68,6 +69,8 @@ def state_arrays(particles, settings):
     }
     if s.reference is not None:
         arrays[REFERENCE_FIELD] = s.reference.X
+    if p.material is not None:
+        arrays |= {"material": p.material, "material_names": np.array([str(name) for name in p.material_names])}
     return arrays
 
 
@@ -136,6 +139,8 @@ def check_state_fields(fields, path):
             raise StateError(f"'{path}': field '{name}' must be positive everywhere")
     if np.any(fields["body"] < 0) or np.any(fields["body"] >= sizes["B"]):
         raise StateError(f"'{path}': field 'body' holds a body number outside 0..{sizes['B'] - 1}")
+    if any(name in fields for name in MATERIAL_FIELDS):
+        _check_materials(fields, path, sizes["N"])
     if fields["total_lagrangian"].any():
         if REFERENCE_FIELD not in fields:
             raise StateError(f"'{path}' has total-Lagrangian particles but no field '{REFERENCE_FIELD}'")
@@ -147,6 +152,20 @@ def check_state_fields(fields, path):
         members = fields[REFERENCE_FIELD][fields["total_lagrangian"]]
         if len(np.unique(members, axis=0)) < len(members):
             raise StateError(f"'{path}': two total-Lagrangian particles share a position in '{REFERENCE_FIELD}'")
+
+
+def _check_materials(fields, path, n):
+    """The optional material numbers: both fields, (N,) integers indexing (M,) names."""
+    for name in MATERIAL_FIELDS:
+        if name not in fields:
+            raise StateError(f"'{path}' has one of the fields 'material' and 'material_names' but not '{name}'")
+    material, names = fields["material"], fields["material_names"]
+    if material.shape != (n,) or material.dtype.kind not in "iu":
+        raise StateError(f"'{path}': field 'material' is not (N,) integers")
+    if names.ndim != 1 or names.dtype.kind != "U":
+        raise StateError(f"'{path}': field 'material_names' is not (M,) text")
+    if np.any(material < 0) or np.any(material >= len(names)):
+        raise StateError(f"'{path}': field 'material' holds a material number outside 0..{len(names) - 1}")
 
 
 def read_state(path):
@@ -162,6 +181,8 @@ def read_state(path):
         plastic=fields["plastic"].astype(bool), h=float(fields["h"]), dx=float(fields["dx"]),
         body_names=tuple(str(name) for name in fields["body_names"]),
         total_lagrangian=members if members.any() else None,
+        material=fields["material"].astype(np.int64) if "material" in fields else None,
+        material_names=tuple(str(name) for name in fields.get("material_names", ())),
     )
     reference = None
     if members.any():

@@ -52,7 +52,8 @@ def test_a_round_trip_gives_bit_identical_rates(tmp_path, name, overrides):
         after.viscous_power, after.artificial_stress_power, after.hourglass_power)
     for field in ("eps_p", "sigma_y", "m", "body", "fixed", "rho0", "c0", "c_L", "G", "H", "plastic"):
         assert np.array_equal(getattr(p, field), getattr(q, field)), field
-    assert (q.h, q.dx, q.body_names) == (p.h, p.dx, p.body_names)
+    assert (q.h, q.dx, q.body_names, q.material_names) == (p.h, p.dx, p.body_names, p.material_names)
+    assert np.array_equal(q.material, p.material) and set(q.material_names) == {"projectile", "wall"}
 
 
 def test_the_reference_configuration_is_the_one_the_state_was_written_with(tmp_path):
@@ -82,6 +83,9 @@ def write_fields(path, fields):
     (lambda f: f.update(h=np.array(0.0)), "field 'h' must be positive"),
     (lambda f: f.update(body=f["body"] + 5), "field 'body' holds a body number"),
     (lambda f: f.pop("reference_x"), "no field 'reference_x'"),
+    (lambda f: f.pop("material_names"), "but not 'material_names'"),
+    (lambda f: f.update(material=f["material"] + 7), "field 'material' holds a material number outside"),
+    (lambda f: f.update(material=f["material"].astype(float)), "field 'material' is not .N,. integers"),
 ])
 def test_a_bad_state_file_is_one_error_naming_what_is_wrong(tmp_path, change, message):
     p, settings = scene_state()

@@ -77,7 +77,7 @@ def random_3d_case(seed=3):
 def permuted(fields, order):
     """State fields with the particles in ``order``."""
     moved = dict(fields)
-    for name in (*PARTICLE_FIELDS, REFERENCE_FIELD):
+    for name in (*PARTICLE_FIELDS, REFERENCE_FIELD, "material"):
         if name in fields:
             moved[name] = fields[name][order]
     return moved
@@ -90,7 +90,7 @@ def unpermuted(fields, order, n):
     for name, value in fields.items():
         if name in ("pair_i", "pair_j"):
             back[name] = order[value]
-        elif value.ndim and value.shape[0] == n and not name.startswith("pair_"):
+        elif value.ndim and value.shape[0] == n and not name.startswith("pair_") and value.dtype.kind != "U":
             back[name] = np.empty_like(value)
             back[name][order] = value
         else:

@@ -1,9 +1,11 @@
-"""The ``sphref`` command: ``run``, ``scenes``, ``sweep``, ``verify`` and ``export``.
+"""The ``sphref`` command: ``run``, ``scenes``, ``sweep``, ``verify``, ``export``, and the answer key's
+``rates``, ``step``, ``compare`` and ``conformance`` (docs/oracle.md).
 
 Exit status: 0 on success, 2 for bad input (with a one-line error naming the problem), 3 when a run
 stops because a non-finite value appeared or a health check stopped it (its files up to then are
 kept), 128 + the signal's number (130 for SIGINT, 143 for SIGTERM) when a run is interrupted (its
-files up to then are kept, summary status "interrupted"), 1 when a verification check fails.
+files up to then are kept, summary status "interrupted"), 1 when a verification check fails or
+``sphref compare`` or ``sphref conformance check`` finds an answer beyond its tolerance.
 """
 
 import argparse
@@ -17,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sphref import io, plot, vtk
+from sphref import compare, conformance, io, oracle, plot, vtk
 from sphref.integrator import RateSettings
 from sphref.particles import build_particles
 from sphref.scene import BUILTIN_SCENES, SceneError, builtin_scene_text, load_scene
 from sphref.simulation import ResumeError, SimulationError, resumable, run
+from sphref.state import StateError, read_state, write_state
 
 CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")  # all that str.splitlines breaks at
 EXIT_BAD_INPUT = 2
@@ -210,6 +213,140 @@ def command_export(args):
     return 0
 
 
+def _output_file(path, overwrite):
+    """``--out`` for one file: refused if it exists (without ``overwrite``), is a directory or cannot be created."""
+    out = Path(path)
+    if out.is_dir():
+        raise OutputError(f"--out '{out}' is a directory, not a file")
+    if out.exists() and not overwrite:
+        raise OutputError(f"'{out}' already exists: pass --overwrite to replace it, or choose another --out")
+    if not out.parent.is_dir():
+        raise OutputError(f"cannot write '{out}': its directory does not exist")
+    return out
+
+
+def _read_state_for(args):
+    """The state file ``args.state`` and the checked ``--out``, before anything is computed or written."""
+    out = _output_file(args.out, args.overwrite)
+    particles, settings = read_state(args.state)
+    return particles, settings, out
+
+
+def command_rates(args):
+    particles, settings, out = _read_state_for(args)
+    try:
+        terms = oracle.rate_terms(particles, settings)
+    except ValueError as error:  # two particles at one position, say
+        raise StateError(f"'{args.state}': {error}") from None
+    oracle.write_rates(out, terms, particles.dx)
+    print(f"wrote {out}: the rates of {particles.n} particles, term by term ({len(terms['pair_i'])} pairs)")
+    return 0
+
+
+def _first_non_finite(particles):
+    """(field, particle) of the first non-finite value of the evolving state (sigma_y may be inf), or None."""
+    for name in io.EVOLVING_FIELDS:
+        values = getattr(particles, name)
+        bad = np.isnan(values) if name == "sigma_y" else ~np.isfinite(values)
+        if bad.any():
+            return name, int(np.argwhere(bad)[0][0])
+    return None
+
+
+def command_step(args):
+    particles, settings, out = _read_state_for(args)
+    for step in range(1, args.steps + 1):
+        try:
+            oracle.fixed_steps(particles, settings, 1, args.dt)
+        except ValueError as error:  # two particles at one position, or a position no longer finite
+            if step == 1 and _first_non_finite(particles) is None:
+                raise StateError(f"'{args.state}': {error}") from None
+            say(f"error: step {step} of dt = {args.dt:g} s failed ({error}); nothing written")
+            return EXIT_RUN_FAILED
+        bad = _first_non_finite(particles)
+        if bad:
+            say(f"error: {bad[0]} of particle {bad[1]} is not finite after step {step} of dt = {args.dt:g} s "
+                "(too large a time step?); nothing written")
+            return EXIT_RUN_FAILED
+    write_state(out, particles, settings)
+    print(f"wrote {out}: {particles.n} particles after {args.steps} steps of dt = {args.dt:g} s")
+    return 0
+
+
+def command_compare(args):
+    out = _output_file(args.json, args.overwrite) if args.json else None
+    rows, tolerances = compare.compare_files(args.a, args.b, args.profile)
+    results = [(row, tolerances.get(row.field, 0.0), row.error <= tolerances.get(row.field, 0.0)) for row in rows]
+    print(f"{'field':28s} {'error':>10s} {'tolerance':>10s}  {'relative to':28s} result")
+    for row, tolerance, passed in results:
+        print(f"{row.field:28s} {row.error:10.3e} {tolerance:10.3e}  {row.relative_to:28s} {'pass' if passed else 'FAIL'}")
+    failed = [row.field for row, _, passed in results if not passed]
+    print(f"{len(results) - len(failed)} of {len(results)} fields within the {args.profile} profile"
+          + (f"; beyond it: {', '.join(failed)}" if failed else ""))
+    if out:
+        finite = lambda value: value if np.isfinite(value) else None  # noqa: E731
+        io.write_json(out, {"a": str(args.a), "b": str(args.b), "profile": args.profile, "passed": not failed,
+                            "fields": [{"field": row.field, "error": finite(row.error), "tolerance": tolerance,
+                                        "relative_to": row.relative_to, "passed": passed}
+                                       for row, tolerance, passed in results]})
+    return 1 if failed else 0
+
+
+def command_conformance_write(args):
+    target = Path(args.directory)
+    if target.exists() and not target.is_dir():
+        raise OutputError(f"'{target}' is a file, not a directory")
+    if target.is_dir() and any(target.iterdir()) and not args.overwrite:
+        raise OutputError(f"'{target}' already holds files: pass --overwrite to replace them, or choose another DIR")
+    scratch = target.with_name(target.name + ".writing")
+    try:
+        shutil.rmtree(scratch, ignore_errors=True)
+        scratch.mkdir(parents=True)
+    except OSError as error:
+        raise OutputError(f"cannot write to '{target}': {error.strerror}") from None
+    try:
+        manifest = conformance.write_suite(scratch)
+    except BaseException:
+        shutil.rmtree(scratch, ignore_errors=True)
+        raise
+    io.install_directory(scratch, target)
+    print(f"wrote {target}/: {len(manifest['cases'])} cases, each a state.npz and sphref's answers "
+          f"{', '.join(conformance.ANSWERS)}; {conformance.MANIFEST} gives each case's dt")
+    return 0
+
+
+def command_conformance_check(args):
+    out = _output_file(args.json, args.overwrite) if args.json else None
+    if not Path(args.outputs).is_dir():
+        raise OutputError(f"--outputs '{args.outputs}' is not a directory")
+    outcomes = conformance.check_suite(args.directory, args.outputs, args.profile)
+    for outcome in outcomes:
+        print(f"{outcome.case:30s} {outcome.answer:14s} {'pass' if outcome.passed else 'FAIL'}  {outcome.detail}")
+    failed = [o for o in outcomes if not o.passed]
+    print(f"{len(outcomes) - len(failed)} of {len(outcomes)} answers within the {args.profile} profile")
+    if out:
+        io.write_json(out, {"suite": str(args.directory), "outputs": str(args.outputs), "profile": args.profile,
+                            "passed": not failed, "answers": [vars(o) for o in outcomes]})
+    return 1 if failed else 0
+
+
+def _positive_integer(text):
+    value = int(text) if text.strip().lstrip("+").isdigit() else 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number of at least 1, not {text!r}")
+    return value
+
+
+def _positive_seconds(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number of seconds, not {text!r}")
+    return value
+
+
 def command_verify(args):
     from verification.runner import run_checks  # the verification suite is a separate top-level package
 
@@ -274,6 +411,45 @@ def build_parser():
     export_parser.add_argument("--out", help="output directory (default RUN_DIR/vtk)")
     export_parser.add_argument("--overwrite", action="store_true", help="replace an existing export in --out")
     export_parser.set_defaults(handler=command_export)
+
+    rates_parser = commands.add_parser("rates", help="the rates of a state file, term by term (docs/oracle.md)")
+    rates_parser.add_argument("state", metavar="STATE.npz", help="a state file, e.g. a snapshot of a run")
+    rates_parser.add_argument("--out", required=True, metavar="RATES.npz", help="the rates file to write")
+    rates_parser.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    rates_parser.set_defaults(handler=command_rates)
+
+    step_parser = commands.add_parser("step", help="advance a state file by Improved Euler steps of a fixed dt")
+    step_parser.add_argument("state", metavar="STATE.npz", help="a state file, e.g. a snapshot of a run")
+    step_parser.add_argument("--steps", required=True, type=_positive_integer, metavar="N", help="number of steps")
+    step_parser.add_argument("--dt", required=True, type=_positive_seconds, metavar="DT", help="time step (s)")
+    step_parser.add_argument("--out", required=True, metavar="OUT.npz", help="the state file to write")
+    step_parser.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    step_parser.set_defaults(handler=command_step)
+
+    compare_parser = commands.add_parser("compare", help="compare two state files or two rates files field by field")
+    compare_parser.add_argument("a", metavar="A.npz", help="the reference (its values set every scale)")
+    compare_parser.add_argument("b", metavar="B.npz", help="the file checked against it")
+    compare_parser.add_argument("--profile", default="fp64", choices=["fp64", "fp32"],
+                                help="tolerance profile (docs/oracle.md; default fp64)")
+    compare_parser.add_argument("--json", metavar="OUT.json", help="also write the comparison as JSON")
+    compare_parser.add_argument("--overwrite", action="store_true", help="replace an existing --json")
+    compare_parser.set_defaults(handler=command_compare)
+
+    conformance_parser = commands.add_parser("conformance", help="canonical cases with sphref's answers, and the "
+                                                                 "check of another solver's (docs/oracle.md)")
+    suite_commands = conformance_parser.add_subparsers(dest="suite_command", required=True)
+    write_parser = suite_commands.add_parser("write", help="write the cases and sphref's answers into DIR")
+    write_parser.add_argument("directory", metavar="DIR")
+    write_parser.add_argument("--overwrite", action="store_true", help="replace a DIR that already holds files")
+    write_parser.set_defaults(handler=command_conformance_write)
+    check_parser = suite_commands.add_parser("check", help="compare another solver's answers with those in DIR")
+    check_parser.add_argument("directory", metavar="DIR", help="a suite written by `sphref conformance write`")
+    check_parser.add_argument("--outputs", required=True, metavar="OUTPUTS",
+                              help="the other solver's answers, as OUTPUTS/CASE/rates.npz, step_1.npz, ...")
+    check_parser.add_argument("--profile", default="fp64", choices=["fp64", "fp32"], help="tolerance profile")
+    check_parser.add_argument("--json", metavar="OUT.json", help="also write the outcomes as JSON")
+    check_parser.add_argument("--overwrite", action="store_true", help="replace an existing --json")
+    check_parser.set_defaults(handler=command_conformance_check)
     return parser
 
 
@@ -282,7 +458,8 @@ def main(argv=None):
     try:
         with np.errstate(all="ignore"):  # an overflow on the way to a NaN: the health checks say it in one line
             return args.handler(args)
-    except (SceneError, OutputError, ResumeError, vtk.ExportError) as error:
+    except (SceneError, OutputError, ResumeError, vtk.ExportError, StateError, compare.CompareError,
+            conformance.SuiteError) as error:
         say(f"error: {error}")
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (`sphref scenes | head`): nothing more to say

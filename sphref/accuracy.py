@@ -43,8 +43,18 @@ def expand(simulation, bodies):
 
 
 def _thinnest(bodies):
-    """The smallest edge of any body whose size is a list of positive numbers, or None."""
-    edges = [edge for table in bodies.values() if isinstance(table, dict)
-             for edge in (table.get("size") if isinstance(table.get("size"), list) else [])
-             if isinstance(edge, (int, float)) and not isinstance(edge, bool) and edge > 0]
-    return min(edges) if edges else None
+    """The smallest thickness of any body, or None: a box's smallest edge, an annulus's
+    outer_radius - inner_radius (its outer diameter for a disc); tables that do not give these as
+    positive numbers are passed over (validation refuses them later)."""
+    thicknesses = [thickness for table in bodies.values() if isinstance(table, dict)
+                   for thickness in _thicknesses(table)
+                   if isinstance(thickness, (int, float)) and not isinstance(thickness, bool) and thickness > 0]
+    return min(thicknesses) if thicknesses else None
+
+
+def _thicknesses(table):
+    if table.get("shape") == "annulus":
+        outer, inner = table.get("outer_radius"), table.get("inner_radius", 0.0)
+        numbers = all(isinstance(r, (int, float)) and not isinstance(r, bool) for r in (outer, inner))
+        return [outer - inner if inner else 2 * outer] if numbers else []
+    return table.get("size") if isinstance(table.get("size"), list) else []

@@ -217,11 +217,11 @@ class StepRecord:
         return float(self.plastic_dissipation.sum())
 
 
-def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, times=NO_TIMING):
+def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, times=NO_TIMING, fixed_dt=None):
     """Advance ``particles`` in place by one Improved Euler (Heun) step, Sec. 2.3.
 
     1. rates k0 at the current state;
-    2. dt from :func:`time_step`, at most ``max_dt``;
+    2. dt from :func:`time_step` (or ``fixed_dt``, if given: ``simulation.fixed_dt``), at most ``max_dt``;
     3. predictor: y* = y + dt k0; S* is returned to the yield surface provisionally;
     4. rates k1 at the predicted state;
     5. corrector: y_{n+1} = y + dt (k0 + k1) / 2;
@@ -232,7 +232,7 @@ def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, tim
     p = particles
     k0 = evaluate_rates(p, p.x, p.v, p.rho, p.S, settings, neighbours, times)
     with times.part("time step and update"):
-        dt = min(time_step(p, k0, cfl), max_dt)
+        dt = min(time_step(p, k0, cfl) if fixed_dt is None else fixed_dt, max_dt)
         x_pred = p.x + dt * p.v
         v_pred = p.v + dt * k0.dvdt
         rho_pred = p.rho + dt * k0.drhodt

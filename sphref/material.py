@@ -82,3 +82,14 @@ class Material:
     def youngs_modulus(self):
         """Young's modulus E = 9KG / (3K + G) (Pa)."""
         return 9.0 * self.bulk_modulus * self.shear_modulus / (3.0 * self.bulk_modulus + self.shear_modulus)
+
+
+def bulk_and_shear_moduli(youngs_modulus, poisson_ratio):
+    """K = E / (3 (1 - 2 nu)) and G = E / (2 (1 + nu)), the isotropic relations behind Eq. (11), for a
+    material given by Young's modulus E (Pa) and Poisson ratio nu (as PySPH's solid mechanics
+    examples give theirs)."""
+    if not (math.isfinite(youngs_modulus) and youngs_modulus > 0):
+        raise MaterialError(f"youngs_modulus must be a positive finite number, got {youngs_modulus!r}")
+    if not -1.0 < poisson_ratio < 0.5:  # also rejects NaN
+        raise MaterialError(f"poisson_ratio must be above -1 and below 0.5, got {poisson_ratio!r}")
+    return youngs_modulus / (3.0 * (1.0 - 2.0 * poisson_ratio)), youngs_modulus / (2.0 * (1.0 + poisson_ratio))

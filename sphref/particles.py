@@ -1,8 +1,9 @@
 """Particles: the SPH state of every body, built from a scene (Cleary 2009, Sec. 3).
 
 Each body is a rectangle (2-D) or box (3-D) filled with particles at the cell centres of a square
-(cubic) lattice of spacing dx, rotated by the body's angle about z and moved to its centre. The mass of
-a particle is rho_0 dx^d (per unit depth in plane strain).
+(cubic) lattice of spacing dx, or an annulus (2-D) filled with the nodes of a square lattice of
+spacing dx with a node at its centre, rotated by the body's angle about z and moved to its centre. The
+mass of a particle is rho_0 dx^d (per unit depth in plane strain).
 
 A body's ends can be held in two ways. The paper's (Sec. 3) fixes its outermost particle rows
 (``fixed_rows``). A clamp region (``clamped_sides``) instead continues the lattice beyond the named
@@ -93,6 +94,27 @@ def _lattice(size, dx, clamp_rows=None):
     return local, index, counts
 
 
+def _annulus_lattice(outer_radius, inner_radius, dx):
+    """The nodes k dx (k integer, a node at the centre) with inner_radius <= |k dx| < outer_radius.
+
+    This is how PySPH's rings example (pysph/examples/solid_mech/rings.py, ``create_particles``)
+    fills its rings. Distances are compared in units of dx on the integers |k|^2, to within 1e-9 of
+    the radii, so a node on a circle is kept on the inner one and left out on the outer one whatever
+    the round-off in r / dx. Rows are taken a block at a time, so that a thin ring of large radius
+    does not allocate its whole bounding square.
+    """
+    reach = int(np.ceil(outer_radius / dx))
+    k = np.arange(-reach, reach + 1)
+    lowest, highest = (inner_radius / dx) ** 2 * (1 - 1e-9), (outer_radius / dx) ** 2 * (1 - 1e-9)
+    rows_per_block = max(1, 1_000_000 // len(k))
+    nodes = []
+    for first in range(0, len(k), rows_per_block):
+        index = np.stack(np.meshgrid(k[first:first + rows_per_block], k, indexing="ij"), axis=-1).reshape(-1, 2)
+        distance_squared = np.einsum("nk,nk->n", index, index)
+        nodes.append(index[(distance_squared >= lowest) & (distance_squared < highest)])
+    return np.concatenate(nodes) * dx
+
+
 def _fixed_rows_mask(index, counts, sides):
     """The outermost rows of the body on ``sides`` (the paper's clamp, Sec. 3)."""
     mask = np.zeros(len(index), dtype=bool)
@@ -138,15 +160,19 @@ def build_particles(scene):
     material_names = list(scene.materials)
     h = sim.h_over_dx * dx
     for number, (name, body) in enumerate(scene.bodies.items()):
-        local, index, counts = _lattice(body.size, dx, clamp_rows(body, dx, h))
+        if body.shape == "annulus":  # no sides: no clamp regions or fixed rows (refused by the scene)
+            local = _annulus_lattice(body.outer_radius, body.inner_radius, dx)
+            clamp = fixed = np.zeros(len(local), dtype=bool)
+        else:
+            local, index, counts = _lattice(body.size, dx, clamp_rows(body, dx, h))
+            clamp = _clamp_mask(index, counts)
+            fixed = clamp | _fixed_rows_mask(index, counts, body.fixed_rows)
         R = _rotation(body.angle, d)
         x = local @ R.T + np.asarray(body.centre)
         v = np.tile(np.asarray(body.velocity, dtype=float), (len(x), 1))
         arm = x - np.asarray(body.centre)
         v[:, 0] -= body.spin * arm[:, 1]
         v[:, 1] += body.spin * arm[:, 0]
-        clamp = _clamp_mask(index, counts)
-        fixed = clamp | _fixed_rows_mask(index, counts, body.fixed_rows)
         v[fixed] = 0.0
         positions[name] = x
         columns["x"].append(x)

@@ -11,18 +11,23 @@ The format, with every key optional except where marked::
     resolution = 0.01          # particle spacing dx (m)
     accuracy = "standard"      # optional: "draft", "standard" or "reference" fills in resolution and the
                                # other numerical keys not given here (sphref/accuracy.py)
+    fixed_dt = 1e-8            # optional: every step takes this dt (s), capped by the end time,
+                               # instead of the CFL rule of sphref.integrator.time_step
     ...
 
     [materials.steel]          # any name
     density = 7850.0           # required
-    bulk_modulus = 1.22e10     # required
-    shear_modulus = 2.67e9     # required
+    bulk_modulus = 1.22e10     # required, with shear_modulus ...
+    shear_modulus = 2.67e9
+    # youngs_modulus = 2.1e11  # ... or instead Young's modulus E and the Poisson ratio nu:
+    # poisson_ratio = 0.3      #     K = E / (3 (1 - 2 nu)), G = E / (2 (1 + nu))
     yield_stress = 2e7         # omit for an elastic material
     hardening_modulus = 0.0
 
     [bodies.wall]              # any name
     material = "steel"         # required
-    size = [0.04, 1.0]         # required, (d,) edge lengths (m)
+    shape = "box"              # "box": a rectangle (2-D) or box (3-D) of edge lengths size
+    size = [0.04, 1.0]         # required for a box, (d,) edge lengths (m)
     centre = [0.0, 0.0]        # required
     angle = 0.0                # degrees, anticlockwise about z
     velocity = [0.0, 0.0]      # m/s
@@ -31,6 +36,14 @@ The format, with every key optional except where marked::
     clamp_depth = 0.025        # their depth (m); omit for one kernel support, 2h
     fixed_rows = []            # the paper's clamp: these outermost rows of the body held fixed
     formulation = "updated-lagrangian"  # or "total-lagrangian" (sphref/total_lagrangian.py)
+
+    [bodies.ring]              # shape = "annulus": a ring (2-D only) of the lattice nodes k dx from its
+    material = "steel"         # centre with inner_radius <= distance < outer_radius
+    shape = "annulus"
+    outer_radius = 0.04        # required (m)
+    inner_radius = 0.03        # m; 0 (the default) for a disc
+    centre = [0.0, 0.0]        # required; angle, velocity, spin and formulation as for a box
+                               # (size, clamps and fixed rows belong to boxes only)
 
 Unknown keys and impossible values raise :class:`SceneError` with a message naming the key.
 """
@@ -48,7 +61,7 @@ from pathlib import Path
 import tomli_w
 
 from sphref import accuracy
-from sphref.material import Material, MaterialError
+from sphref.material import Material, MaterialError, bulk_and_shear_moduli
 
 
 class SceneError(ValueError):
@@ -56,6 +69,10 @@ class SceneError(ValueError):
 
 
 FIXED_ROW_SIDES = ("bottom", "top", "left", "right")
+SHAPES = ("box", "annulus")
+BOX_ONLY_KEYS = ("size", "fixed_rows", "clamped_sides", "clamp_depth")
+ANNULUS_ONLY_KEYS = ("outer_radius", "inner_radius")
+ELASTIC_PAIRS = (("bulk_modulus", "shear_modulus"), ("youngs_modulus", "poisson_ratio"))
 FORMULATIONS = ("updated-lagrangian", "total-lagrangian")
 HEALTH_ACTIONS = ("warn", "stop")
 
@@ -91,6 +108,7 @@ class SimulationSettings:
     hourglass_coefficient: float = 1.0  # Ganzenmüller (2015) alpha, total-Lagrangian bodies only (README)
     skip_inactive_physics: bool = True  # leave out terms identically zero here (integrator.active_physics)
     max_particles: float = 1e6  # larger scenes are refused before anything is allocated
+    fixed_dt: float | None = None  # every step's dt (s), capped by the end time; None: the CFL rule
     # health checks (sphref/health.py; limits from docs/modelling.md, decision 16)
     health_action: str = "warn"  # "warn" or "stop" on the energy, density-ratio, speed and broken-body checks
     health_energy_residual: float = 0.1  # |energy residual| limit, fraction of the initial energy
@@ -102,11 +120,15 @@ class SimulationSettings:
 
 @dataclass
 class Body:
-    """A rectangle (2-D) or box (3-D) of particles on a square/cubic lattice of spacing dx."""
+    """Particles on a square/cubic lattice of spacing dx filling a shape: a rectangle (2-D) or box
+    (3-D), or an annulus (2-D; a disc when its inner radius is 0)."""
 
     material: str  # name of an entry of [materials]
-    size: list[float]  # edge lengths before rotation (m), (d,)
     centre: list[float]  # position of the centre (m), (d,)
+    shape: str = "box"  # "box" or "annulus"
+    size: list[float] | None = None  # box: edge lengths before rotation (m), (d,)
+    outer_radius: float | None = None  # annulus: outer radius (m)
+    inner_radius: float | None = None  # annulus: inner radius (m), 0 for a disc (the default)
     angle: float = 0.0  # rotation about z (degrees, anticlockwise)
     velocity: list[float] = field(default_factory=list)  # initial translational velocity (m/s), (d,)
     spin: float = 0.0  # initial angular velocity about z through the centre (rad/s)
@@ -134,12 +156,18 @@ class Scene:
                 "description": self.description,
                 "simulation": dataclasses.asdict(self.simulation),
                 "materials": {k: dataclasses.asdict(m) for k, m in self.materials.items()},
-                "bodies": {k: dataclasses.asdict(b) for k, b in self.bodies.items()},
+                "bodies": {k: _body_dict(b) for k, b in self.bodies.items()},
             }
         )
 
     def to_toml(self):
         return tomli_w.dumps(self.to_dict())
+
+
+def _body_dict(body):
+    """A body's table, without the keys that do not belong to its shape."""
+    table = dataclasses.asdict(body)
+    return {k: v for k, v in table.items() if not (body.shape == "annulus" and k in BOX_ONLY_KEYS)}
 
 
 def _drop_none(value):
@@ -200,6 +228,28 @@ def _build(cls, table, prefix):
     return cls(**values)
 
 
+def _build_material(table, prefix):
+    """A :class:`Material` from its table, whose elastic constants are either bulk_modulus and
+    shear_modulus or youngs_modulus and poisson_ratio (converted by
+    :func:`sphref.material.bulk_and_shear_moduli`)."""
+    if not isinstance(table, dict):
+        raise SceneError(f"{prefix} must be a table")
+    given = [[key for key in pair if key in table] for pair in ELASTIC_PAIRS]
+    if all(given):
+        raise SceneError(f"{prefix} gives {' and '.join(given[0] + given[1])}: give either bulk_modulus and "
+                         "shear_modulus or youngs_modulus and poisson_ratio, not both")
+    for pair, keys in zip(ELASTIC_PAIRS, given):
+        if len(keys) == 1:
+            (missing,) = [key for key in pair if key not in keys]
+            raise SceneError(f"{prefix}.{keys[0]} is given without {prefix}.{missing}: give both")
+    if not given[1]:
+        return _build(Material, table, prefix)
+    youngs_modulus, poisson_ratio = (_check_type(table[key], float, f"{prefix}.{key}") for key in ELASTIC_PAIRS[1])
+    bulk_modulus, shear_modulus = bulk_and_shear_moduli(youngs_modulus, poisson_ratio)
+    rest = {key: value for key, value in table.items() if key not in ELASTIC_PAIRS[1]}
+    return _build(Material, {**rest, "bulk_modulus": bulk_modulus, "shear_modulus": shear_modulus}, prefix)
+
+
 def _positive(value, key):
     if not value > 0 or not math.isfinite(value):
         raise SceneError(f"{key} must be positive and finite, got {value!r}")
@@ -230,6 +280,8 @@ def _validate_simulation(sim):
             raise SceneError(f"simulation.{key} must be greater than {lowest:g}, got {value!r}")
     if sim.health_dt_ratio >= 1.0:
         raise SceneError(f"simulation.health_dt_ratio must be below 1, got {sim.health_dt_ratio!r}")
+    if sim.fixed_dt is not None:
+        _positive(sim.fixed_dt, "simulation.fixed_dt")
     if sim.cfl > 1.0:
         raise SceneError(f"simulation.cfl must be at most 1 for a stable explicit step, got {sim.cfl}")
     if not sim.gravity:
@@ -243,14 +295,56 @@ def _validate_body(name, body, sim, materials):
     d = sim.dimension
     if body.material not in materials:
         raise SceneError(f"{prefix}.material '{body.material}' is not one of [materials]: {', '.join(materials)}")
+    if body.shape not in SHAPES:
+        raise SceneError(f"{prefix}.shape '{body.shape}' is not one of {', '.join(SHAPES)}")
     if not body.velocity:
         body.velocity = [0.0] * d
-    for key in ("size", "centre", "velocity"):
-        value = getattr(body, key)
-        if len(value) != d:
-            raise SceneError(f"{prefix}.{key} must have {d} components, got {value}")
-        if not all(math.isfinite(c) for c in value):
-            raise SceneError(f"{prefix}.{key} must be finite, got {value}")
+    for key in ("centre", "velocity"):
+        _check_vector(getattr(body, key), d, f"{prefix}.{key}")
+    if body.shape == "annulus":
+        _validate_annulus(prefix, body, sim)
+    else:
+        _validate_box(prefix, body, sim)
+    if body.formulation not in FORMULATIONS:
+        raise SceneError(f"{prefix}.formulation '{body.formulation}' is not one of {', '.join(FORMULATIONS)}")
+
+
+def _check_vector(value, d, key):
+    if len(value) != d:
+        raise SceneError(f"{key} must have {d} components, got {value}")
+    if not all(math.isfinite(c) for c in value):
+        raise SceneError(f"{key} must be finite, got {value}")
+
+
+def _validate_annulus(prefix, body, sim):
+    """An annulus is 2-D, has radii 0 <= inner < outer and none of a box's keys."""
+    for key in BOX_ONLY_KEYS:
+        if getattr(body, key) not in (None, []):
+            raise SceneError(f"{prefix}.{key} does not belong to shape = \"annulus\" (an annulus has outer_radius, "
+                             "inner_radius and no sides to clamp or fix)")
+    if sim.dimension != 2:
+        raise SceneError(f"{prefix}.shape = \"annulus\" is 2-D only, but simulation.dimension = {sim.dimension}")
+    if body.outer_radius is None:
+        raise SceneError(f"missing key '{prefix}.outer_radius' (shape = \"annulus\")")
+    if body.inner_radius is None:
+        body.inner_radius = 0.0
+    _positive(body.outer_radius, f"{prefix}.outer_radius")
+    if not 0.0 <= body.inner_radius < body.outer_radius:
+        raise SceneError(f"{prefix}.inner_radius must be >= 0 and below outer_radius = {body.outer_radius}, "
+                         f"got {body.inner_radius!r}")
+    if body.outer_radius - body.inner_radius < sim.resolution * (1 - 1e-9):
+        raise SceneError(f"{prefix}: the annulus is {body.outer_radius - body.inner_radius:g} m thick "
+                         f"(outer_radius - inner_radius), less than the resolution {sim.resolution}")
+
+
+def _validate_box(prefix, body, sim):
+    for key in ANNULUS_ONLY_KEYS:
+        if getattr(body, key) is not None:
+            raise SceneError(f"{prefix}.{key} does not belong to shape = \"box\" (a box has size; "
+                             "set shape = \"annulus\" for a ring or disc)")
+    if body.size is None:
+        raise SceneError(f"missing key '{prefix}.size'")
+    _check_vector(body.size, sim.dimension, f"{prefix}.size")
     for n, edge in enumerate(body.size):
         _positive(edge, f"{prefix}.size[{n}]")
         if edge < sim.resolution * (1 - 1e-9):
@@ -261,8 +355,6 @@ def _validate_body(name, body, sim, materials):
                 raise SceneError(f"{prefix}.{key} entry '{side}' is not one of {', '.join(FIXED_ROW_SIDES)}")
         if len(set(getattr(body, key))) != len(getattr(body, key)):
             raise SceneError(f"{prefix}.{key} names a side twice: {getattr(body, key)}")
-    if body.formulation not in FORMULATIONS:
-        raise SceneError(f"{prefix}.formulation '{body.formulation}' is not one of {', '.join(FORMULATIONS)}")
     if body.clamp_depth is not None:
         support = 2.0 * sim.h_over_dx * sim.resolution
         if not math.isfinite(body.clamp_depth) or body.clamp_depth < support * (1 - 1e-9):
@@ -274,6 +366,8 @@ def _estimated_particles(body, sim):
     """About how many particles ``body`` will have (its lattice and clamp regions), in floating point
     so that an absurd size cannot overflow."""
     dx = sim.resolution
+    if body.shape == "annulus":
+        return max(1.0, math.pi * (body.outer_radius**2 - body.inner_radius**2) / dx**2)
     depth = body.clamp_depth if body.clamp_depth is not None else 2.0 * sim.h_over_dx * dx
     counts = [max(1.0, edge / dx) for edge in body.size]
     for side in body.clamped_sides:
@@ -299,7 +393,7 @@ def scene_from_dict(raw):
     materials = {}
     for name, table in _table(raw, "materials").items():
         try:
-            materials[name] = _build(Material, table, f"materials.{name}")
+            materials[name] = _build_material(table, f"materials.{name}")
         except MaterialError as error:
             raise SceneError(f"materials.{name}: {error}") from None
     bodies = {}
@@ -360,7 +454,7 @@ def apply_overrides(raw, assignments):
     return raw
 
 
-BUILTIN_SCENES = ("plastic-projectile", "plastic-wall")
+BUILTIN_SCENES = ("plastic-projectile", "plastic-wall", "rings")
 
 
 def builtin_scene_text(name):

@@ -90,7 +90,7 @@ def run(scene, out_dir=None, progress=False, interruptible=False, resume=False, 
     try:
         while state.t < sim.end_time * (1 - 1e-12) and not any(o.stop_requested(state) for o in watching):
             state.advance(improved_euler_step(p, settings, sim.cfl, neighbours, max_dt=sim.end_time - state.t,
-                                              times=timing.times))
+                                              times=timing.times, fixed_dt=sim.fixed_dt))
             for observer in watching:
                 observer.after_step(state)
     except observers.RunFailed as failure:

@@ -48,11 +48,11 @@ def write_scene(path, raw):
 # sphref scenes
 
 
-def test_scenes_lists_both_builtin_scenes(in_tmp):
+def test_scenes_lists_every_builtin_scene(in_tmp):
     done = sphref_process("scenes", cwd=in_tmp)
     assert done.returncode == 0, done.stderr
     names = [line.split()[0] for line in done.stdout.splitlines() if line.strip() and not line.startswith("Show")]
-    assert names == ["plastic-projectile", "plastic-wall"]
+    assert names == ["plastic-projectile", "plastic-wall", "rings"]
 
 
 def test_scenes_show_prints_only_the_scene_toml_which_runs_as_it_is(in_tmp):

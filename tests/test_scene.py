@@ -1,6 +1,7 @@
 """Scenes (TOML in and out, --set overrides, validation) and the particles built from them (Sec. 3)."""
 
 import math
+import re
 import tomllib
 
 import numpy as np
@@ -19,8 +20,17 @@ from sphref.scene import (
 )
 
 
-@pytest.mark.parametrize("name", BUILTIN_SCENES)
-def test_builtin_scenes_load(name):
+PAPER_SCENES = ("plastic-projectile", "plastic-wall")
+
+
+def test_every_builtin_scene_loads():
+    assert set(PAPER_SCENES) < set(BUILTIN_SCENES)
+    for name in BUILTIN_SCENES:
+        assert load_scene(name).name == name
+
+
+@pytest.mark.parametrize("name", PAPER_SCENES)
+def test_paper_scenes_load(name):
     scene = load_scene(name)
     assert isinstance(scene, Scene)
     assert scene.name == name
@@ -234,7 +244,7 @@ def test_angle_and_spin_of_a_body():
     assert np.ptp(local[:, 0]) == pytest.approx(0.22) and np.ptp(local[:, 1]) == pytest.approx(0.10)
 
 
-@pytest.mark.parametrize("name", BUILTIN_SCENES)
+@pytest.mark.parametrize("name", PAPER_SCENES)
 def test_to_toml_round_trips(name):
     scene = load_scene(name)
     again = scene_from_dict(tomllib.loads(scene.to_toml()))
@@ -247,3 +257,141 @@ def test_to_toml_round_trips(name):
     # None (an elastic material's yield stress) is left out of the file, not written as a string
     assert "yield_stress" not in tomllib.loads(scene.to_toml())["materials"]["wall" if name == "plastic-projectile"
                                                                                else "projectile"]
+
+
+# --------------------------------------------------------------------------------------------------
+# shapes: box (the default) and annulus
+
+
+def _ring_scene(**body):
+    """A one-ring scene at dx = 1 mm; ``body`` replaces keys of the ring's table (None removes one)."""
+    ring = {"material": "rubber", "shape": "annulus", "outer_radius": 0.004, "inner_radius": 0.002,
+            "centre": [0.0, 0.0]}
+    ring.update(body)
+    return {"simulation": {"resolution": 0.001, "projectile": ""},
+            "materials": {"rubber": {"density": 1.0, "youngs_modulus": 1e7, "poisson_ratio": 0.3975}},
+            "bodies": {"ring": {k: v for k, v in ring.items() if v is not None}}}
+
+
+def test_an_annulus_is_the_lattice_nodes_between_its_radii_with_one_at_its_centre():
+    p = build_particles(scene_from_dict(_ring_scene(centre=[0.5, -0.25])))
+    local = (p.x - [0.5, -0.25]) / 0.001
+    np.testing.assert_allclose(local, np.round(local), atol=1e-9)  # nodes k dx from the centre
+    k_squared = np.round(np.einsum("nk,nk->n", local, local))
+    # 4 <= |k|^2 < 16: the nodes on the inner circle (|k| = 2) are kept, those on the outer (|k| = 4) are not
+    assert k_squared.min() == 4 and k_squared.max() == 13
+    assert p.n == sum(1 for i in range(-4, 5) for j in range(-4, 5) if 4 <= i * i + j * j < 16) == 36
+    disc = build_particles(scene_from_dict(_ring_scene(inner_radius=None)))
+    assert disc.n == 36 + 9 and np.any(np.all(disc.x == 0.0, axis=1))  # inner radius 0 (the default): the centre too
+
+
+def test_an_annulus_round_trips_without_the_keys_of_a_box():
+    scene = scene_from_dict(_ring_scene(inner_radius=None))
+    table = tomllib.loads(scene.to_toml())["bodies"]["ring"]
+    assert table["inner_radius"] == 0.0 and not {"size", "fixed_rows", "clamped_sides"} & set(table)
+    assert scene_from_dict(tomllib.loads(scene.to_toml())) == scene
+
+
+@pytest.mark.parametrize(
+    "body, named",
+    [
+        ({"size": [0.01, 0.01]}, "bodies.ring.size does not belong to shape = \"annulus\""),
+        ({"clamped_sides": ["left"]}, "bodies.ring.clamped_sides does not belong"),
+        ({"fixed_rows": ["top"]}, "bodies.ring.fixed_rows does not belong"),
+        ({"clamp_depth": 0.01}, "bodies.ring.clamp_depth does not belong"),
+        ({"outer_radius": None}, "missing key 'bodies.ring.outer_radius'"),
+        ({"outer_radius": float("nan")}, "bodies.ring.outer_radius must be a finite number"),
+        ({"outer_radius": -0.004}, "bodies.ring.outer_radius must be positive"),
+        ({"inner_radius": float("inf")}, "bodies.ring.inner_radius must be a finite number"),
+        ({"inner_radius": -0.001}, "bodies.ring.inner_radius must be >= 0 and below outer_radius"),
+        ({"inner_radius": 0.004}, "bodies.ring.inner_radius must be >= 0 and below outer_radius"),
+        ({"inner_radius": 0.0035}, "bodies.ring: the annulus is 0.0005 m thick"),
+        ({"shape": "sphere"}, "bodies.ring.shape 'sphere' is not one of box, annulus"),
+        ({"shape": "box"}, "bodies.ring.outer_radius does not belong to shape = \"box\""),
+        ({"shape": None, "size": [0.01, 0.01]}, "bodies.ring.outer_radius does not belong to shape = \"box\""),
+    ],
+)
+def test_impossible_annuli_are_errors_naming_the_key(body, named):
+    with pytest.raises(SceneError, match=re.escape(named)):
+        scene_from_dict(_ring_scene(**body))
+
+
+def test_an_annulus_is_2d_only_and_a_box_needs_its_size():
+    raw = _ring_scene()
+    raw["simulation"]["dimension"] = 3
+    raw["bodies"]["ring"]["centre"] = [0.0, 0.0, 0.0]
+    with pytest.raises(SceneError, match="2-D only"):
+        scene_from_dict(raw)
+    with pytest.raises(SceneError, match="missing key 'bodies.ring.size'"):
+        scene_from_dict(_ring_scene(shape="box", outer_radius=None, inner_radius=None))
+
+
+def test_overlapping_annuli_and_boxes_are_an_error_at_build_time():
+    raw = _ring_scene()
+    # rings 8 mm across 6 mm apart: their nodes coincide (7 mm apart they would be the lattice's 1 dx apart)
+    raw["bodies"]["other"] = dict(raw["bodies"]["ring"], centre=[0.006, 0.0])
+    with pytest.raises(SceneError, match="bodies 'ring' and 'other' overlap"):
+        build_particles(scene_from_dict(raw))
+    raw["bodies"]["other"]["centre"] = [0.008, 0.0]  # touching: the outermost nodes 2 dx apart
+    assert build_particles(scene_from_dict(raw)).n == 72
+    raw["bodies"]["other"] = {"material": "rubber", "size": [0.002, 0.002], "centre": [0.0, 0.0]}  # in the hole
+    assert build_particles(scene_from_dict(raw)).n == 40
+    raw["bodies"]["other"]["centre"] = [0.003, 0.0]  # across the ring's wall
+    with pytest.raises(SceneError, match="overlap"):
+        build_particles(scene_from_dict(raw))
+
+
+def test_the_particle_estimate_of_an_annulus_is_its_area_over_dx_squared():
+    raw = _ring_scene(outer_radius=10.0, inner_radius=9.0)  # pi (100 - 81) / 1e-6 = 6.0e7 particles
+    with pytest.raises(SceneError, match="about 5.97e.07 particles"):
+        scene_from_dict(raw)
+
+
+# --------------------------------------------------------------------------------------------------
+# materials by Young's modulus and Poisson ratio
+
+
+def test_youngs_modulus_and_poisson_ratio_give_k_and_g():
+    rubber = scene_from_dict(_ring_scene()).materials["rubber"]
+    assert rubber.bulk_modulus == pytest.approx(1e7 / (3 * (1 - 2 * 0.3975)), rel=1e-15)
+    assert rubber.shear_modulus == pytest.approx(1e7 / (2 * (1 + 0.3975)), rel=1e-15)
+    assert rubber.youngs_modulus == pytest.approx(1e7, rel=1e-14)
+    assert rubber.poisson_ratio == pytest.approx(0.3975, rel=1e-14)
+
+
+@pytest.mark.parametrize(
+    "moduli, named",
+    [
+        ({"bulk_modulus": 1e7, "shear_modulus": 3e6},
+         "materials.rubber gives bulk_modulus and shear_modulus and youngs_modulus and poisson_ratio: give either"),
+        ({"bulk_modulus": 1e7}, "materials.rubber gives bulk_modulus and youngs_modulus and poisson_ratio"),
+        ({"poisson_ratio": None}, "materials.rubber.youngs_modulus is given without materials.rubber.poisson_ratio"),
+        ({"youngs_modulus": None}, "materials.rubber.poisson_ratio is given without materials.rubber.youngs_modulus"),
+        ({"youngs_modulus": None, "poisson_ratio": None, "bulk_modulus": 1e7},
+         "materials.rubber.bulk_modulus is given without materials.rubber.shear_modulus"),
+        ({"poisson_ratio": 0.5}, "materials.rubber: poisson_ratio must be above -1 and below 0.5, got 0.5"),
+        ({"poisson_ratio": -1.0}, "materials.rubber: poisson_ratio must be above -1"),
+        ({"youngs_modulus": -1e7}, "materials.rubber: youngs_modulus must be a positive finite number"),
+        ({"youngs_modulus": float("inf")}, "materials.rubber.youngs_modulus must be a finite number"),
+        ({"poisson_ratio": "0.3"}, "materials.rubber.poisson_ratio must be a number"),
+    ],
+)
+def test_impossible_or_doubled_moduli_are_errors_naming_the_keys(moduli, named):
+    raw = _ring_scene()
+    table = raw["materials"]["rubber"]
+    table.update(moduli)
+    raw["materials"]["rubber"] = {k: v for k, v in table.items() if v is not None}
+    with pytest.raises(SceneError, match=re.escape(named)):
+        scene_from_dict(raw)
+
+
+# --------------------------------------------------------------------------------------------------
+# simulation.fixed_dt
+
+
+@pytest.mark.parametrize("value", [0.0, -1e-8, float("nan"), float("inf")])
+def test_a_fixed_dt_must_be_positive_and_finite(value):
+    raw = _ring_scene()
+    raw["simulation"]["fixed_dt"] = value
+    with pytest.raises(SceneError, match="simulation.fixed_dt"):
+        scene_from_dict(raw)

@@ -69,10 +69,30 @@ def time_sphref(dx, steps):
             "rss_after_import_mib": rss_after_import, "peak_rss_mib": _peak_rss_mib()}
 
 
-def time_pysph(dx, steps):
-    """Step times (s) of ``steps`` steps of PySPH's own rings example at resolution ``dx``: its scheme,
-    integrator and dt, only dx (and h = 1.5 dx with it) and the end time changed, no output."""
+def write_sphref_particles(dx, path):
+    """Positions and velocities of sphref's rings at resolution ``dx``, as an .npz file for PySPH."""
+    import numpy as np
+
+    from sphref.particles import build_particles
+    from sphref.scene import load_scene
+
+    particles = build_particles(load_scene("rings", [f"simulation.resolution={dx}"]))
+    np.savez(path, x=particles.x[:, 0], y=particles.x[:, 1], u=particles.v[:, 0], v=particles.v[:, 1])
+
+
+def time_pysph(dx, steps, particles_path):
+    """Step times (s) of ``steps`` steps of PySPH's rings example at resolution ``dx``: its constants,
+    scheme, integrator and dt, with only dx (and h = 1.5 dx with it) and the end time changed, no output.
+
+    Its own ``create_particles`` fails under NumPy 2 (it formats the one-element array G with %g), so
+    the particles are sphref's (``particles_path``, from :func:`write_sphref_particles`), given the
+    mass, density, smoothing length and constants the example gives its own (W(dx, h) for the
+    artificial stress, n = 4, rho_ref, E, nu) through PySPH's ``get_particle_array_elastic_dynamics``.
+    """
+    import numpy as np
+    from pysph.base.kernels import CubicSpline
     from pysph.examples.solid_mech.rings import Rings
+    from pysph.sph.solid_mech.basic import get_particle_array_elastic_dynamics
 
     rss_after_import = _peak_rss_mib()
 
@@ -83,23 +103,32 @@ def time_pysph(dx, steps):
             self.tf = (steps - 0.5) * self.dt  # PySPH steps while t < tf
             self.step_ends = []
 
+        def create_particles(self):
+            given = np.load(particles_path)
+            ones = np.ones_like(given["x"])
+            constants = dict(wdeltap=CubicSpline(dim=2).kernel(rij=self.dx, h=self.h), n=4, rho_ref=self.rho0,
+                             E=self.E, nu=self.nu)
+            return [get_particle_array_elastic_dynamics(
+                name="solid", x=given["x"], y=given["y"], u=given["u"], v=given["v"], m=ones * self.rho0 * self.dx**2,
+                rho=ones * self.rho0, h=ones * self.h, constants=constants)]
+
         def post_step(self, solver):
             self.step_ends.append(time.perf_counter())
 
     with tempfile.TemporaryDirectory() as output:
         app = TimedRings(output_dir=output)
-        app.run(["--disable-output", "-q"])
+        app.run(["--disable-output", "--quiet", "--no-openmp"])
     ends = app.step_ends
     return {"n_particles": int(app.particles[0].get_number_of_particles()),
             "step_seconds": [b - a for a, b in zip(ends, ends[1:])],
             "rss_after_import_mib": rss_after_import, "peak_rss_mib": _peak_rss_mib()}
 
 
-def run_child(code, python, dx, steps):
+def run_child(code, python, dx, steps, particles_path):
     """One case in a subprocess of ``python``; its result dict."""
     environment = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    done = subprocess.run([python, __file__, "--child", code, "--dx", repr(dx), "--steps", str(steps)],
-                          capture_output=True, text=True, env=environment)
+    done = subprocess.run([python, __file__, "--child", code, "--dx", repr(dx), "--steps", str(steps),
+                           "--particles", str(particles_path)], capture_output=True, text=True, env=environment)
     if done.returncode != 0:
         raise RuntimeError(f"{code} at dx = {dx} failed: {done.stderr.strip().splitlines()[-1:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -122,13 +151,16 @@ def pysph_importable(python):
     return done.returncode == 0, (done.stderr.strip().splitlines() or [""])[-1]
 
 
-def measure(pysph_python):
+def measure(pysph_python, scratch):
     codes = [("sphref", sys.executable)]
+    particles_paths = {dx: Path(scratch) / f"rings-{dx}.npz" for dx in RESOLUTIONS}
     available, why = pysph_importable(pysph_python)
     if available:
         codes.append(("pysph", pysph_python))
+        for dx, path in particles_paths.items():
+            write_sphref_particles(dx, path)
         print(f"PySPH from {pysph_python}: compiling its equations (a short run, not timed)", flush=True)
-        run_child("pysph", pysph_python, RESOLUTIONS[0], 3)
+        run_child("pysph", pysph_python, RESOLUTIONS[0], 3, particles_paths[RESOLUTIONS[0]])
     else:
         print(f"PySPH is not importable by {pysph_python} ({why}): timing sphref alone", flush=True)
     cases = {}
@@ -136,7 +168,7 @@ def measure(pysph_python):
         for _ in range(ROUNDS):
             for code, python in codes:
                 steps_per_block = max(3, round(PARTICLE_STEPS_PER_BLOCK / (2 * RING_AREA / dx**2)))
-                result = run_child(code, python, dx, WARM_UP_STEPS + BLOCKS * steps_per_block)
+                result = run_child(code, python, dx, WARM_UP_STEPS + BLOCKS * steps_per_block, particles_paths[dx])
                 case = cases.setdefault((dx, code), {"n_particles": result["n_particles"], "blocks": [],
                                                      "peak_rss_mib": [], "rss_after_import_mib": []})
                 case["blocks"] += blocks_per_particle_step(result["step_seconds"], result["n_particles"],
@@ -204,12 +236,16 @@ def main():
     parser.add_argument("--child", choices=("sphref", "pysph"), help=argparse.SUPPRESS)
     parser.add_argument("--dx", type=float, help=argparse.SUPPRESS)
     parser.add_argument("--steps", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--particles", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        print(json.dumps((time_sphref if args.child == "sphref" else time_pysph)(args.dx, args.steps)))
+        timed = time_sphref(args.dx, args.steps) if args.child == "sphref" else time_pysph(args.dx, args.steps,
+                                                                                             args.particles)
+        print(json.dumps(timed))
         return
     load_at_start = os.getloadavg()[0]
-    available, why, cases = measure(args.pysph_python)
+    with tempfile.TemporaryDirectory() as scratch:
+        available, why, cases = measure(args.pysph_python, scratch)
     results = {
         "date": time.strftime("%Y-%m-%d"),
         "machine": {"processor": platform.processor() or platform.machine(), "cores": os.cpu_count(),

@@ -9,8 +9,8 @@ PySPH's own at dx = 1, 0.5 and 0.25 mm (4416, 17 592 and 70 320; sphref's lattic
 sphref/particles.py). Both codes take the same fixed dt and two force evaluations per step (sphref's
 Improved Euler, PySPH's EPEC integrator with its ElasticSolidsScheme), on one thread.
 
-Each case runs in a subprocess of its own, so that its peak resident memory
-(``resource.getrusage``, which includes the interpreter and its imports, also given alone) is its own:
+Each case runs in a subprocess of its own, so that its peak resident memory (Linux's VmHWM, which
+includes the interpreter and its imports, also given alone) is its own:
 20 warm-up steps, then 5 blocks of steps; the step times are taken at the end of each step (PySPH's
 ``Application.post_step``). Per particle-step, the best block is the figure least disturbed by other
 work on the machine, the median is also given. sphref and PySPH cases alternate, twice over. PySPH is
@@ -25,7 +25,6 @@ import argparse
 import json
 import os
 import platform
-import resource
 import statistics
 import subprocess
 import sys
@@ -45,7 +44,12 @@ TABLE_BEGIN, TABLE_END = "<!-- vs_pysph table: begin -->", "<!-- vs_pysph table:
 
 
 def _peak_rss_mib():
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux gives KiB
+    """This process's peak resident memory (MiB), from Linux's VmHWM: unlike ``resource.getrusage``'s
+    ru_maxrss, which a child inherits from its parent across fork and exec, it is the process's own."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024  # kB
+    raise RuntimeError("no VmHWM in /proc/self/status: peak memory is measured on Linux only")
 
 
 def time_sphref(dx, steps):
@@ -220,9 +224,9 @@ def write_table_into_readme(results):
     text = README.read_text()
     begin, end = text.index(TABLE_BEGIN) + len(TABLE_BEGIN), text.index(TABLE_END)
     load = results["load_average"]
-    note = (f"Measured {results['date']} on this 2-core machine, one core per case, while other work kept "
-            f"the other core busy (1-minute load average {load['start']:.1f} at the start, {load['end']:.1f} "
-            f"at the end); {results['method']}.")
+    note = (f"Measured {results['date']} on this {results['machine']['cores']}-core machine, one core per case, "
+            f"while other work shared it (1-minute load average {load['start']:.1f} at the start and "
+            f"{load['end']:.1f} at the end: the other core was busy for part of the time); {results['method']}.")
     if not results["pysph"]["available"]:
         note += f" PySPH was not importable ({results['pysph']['why']}), so sphref's column only."
     README.write_text(text[:begin] + "\n" + note + "\n\n" + table(results) + "\n" + text[end:])

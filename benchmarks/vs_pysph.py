@@ -6,8 +6,9 @@ The problem is the built-in scene ``rings``: Gray, Monaghan & Swift (2001), SPH 
 with the parameters of PySPH's rings example (pysph/examples/solid_mech/rings.py: E = 1e7 Pa,
 nu = 0.3975, rho0 = 1, h = 1.5 dx, dt = 1e-8 s), at three resolutions whose particle counts are
 PySPH's own at dx = 1, 0.5 and 0.25 mm (4416, 17 592 and 70 320; sphref's lattice rule keeps 8 fewer,
-sphref/particles.py). Both codes take the same fixed dt and two force evaluations per step (sphref's
-Improved Euler, PySPH's EPEC integrator with its ElasticSolidsScheme), on one thread.
+sphref/particles.py). Both codes step the same particles, sphref's (see :func:`time_pysph`), with the
+same fixed dt and two force evaluations per step (sphref's Improved Euler, PySPH's EPEC integrator
+with its ElasticSolidsScheme), on one thread.
 
 Each case runs in a subprocess of its own, so that its peak resident memory (Linux's VmHWM, which
 includes the interpreter and its imports, also given alone) is its own:

@@ -137,7 +137,7 @@ def plot_snapshots(snapshots, dx, path, title="", n_frames=6, focus=None):
         all_x = np.concatenate([f["x"][f["body"] == names.index(focus)] for f in frames])
     lo, hi = all_x.min(axis=0) - dx, all_x.max(axis=0) + dx
     limits = ((lo[0], hi[0]), (lo[1], hi[1]))
-    panels = [(f["x"], f["body"], f["eps_p"], limits, f"t = {float(f['time']) * 1e3:.1f} ms") for f in frames]
+    panels = [(f["x"], f["body"], f["eps_p"], limits, f"t = {float(f['time']) * 1e3:.3g} ms") for f in frames]
     aspect = (hi[1] - lo[1]) / (hi[0] - lo[0])
     figsize = (2.2 * len(frames) + 1.2, min(2.2 * aspect, 7) + 0.8)
     _draw_strain_panels(panels, dx, path, figsize, title, sharey=True)

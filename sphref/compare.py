@@ -7,7 +7,8 @@ field is the largest over the particles, divided by its scale:
 
 - positions by dx, velocities by the largest speed, density by rho_0 (Eq. (10)), the deviatoric
   stress by the largest von Mises stress (Eq. (12)), the plastic strain as it is (Eq. (13)), the
-  yield stress by itself (Eq. (14));
+  yield stress by itself (Eq. (14)); the plastic work of a return and the deviatoric elastic energy
+  V S:S / (4G) of the state by the largest of the latter;
 - each part of dv/dt (Eq. (6)) by the largest |dv/dt|, of d rho/dt (Eq. (3)) by the largest
   |d rho/dt|, of dS/dt (Eq. (7)) by the largest |dS/dt|; L, eps_dot and Omega (Eqs. (8)-(9)) by the
   largest |L|; the pairs' W and grad W by their largest values and r by dx;
@@ -122,6 +123,7 @@ def rates_rows(a, b):
     """The rows comparing two rates files' fields ``a`` (reference) and ``b``."""
     acceleration, density_rate = _largest(a["dvdt"]), _largest(a["drhodt"])
     gradient, stress_rate = _largest(a["L"]), _largest(a["dSdt"])
+    energy = _largest(a["deviatoric_energy"])
     rows = [Row(name, _scaled(a[name], b[name], acceleration), "max |dvdt|")
             for name in ("dvdt", *(f"dvdt_{part}" for part in ACCELERATION_PARTS))]
     rows += [Row(name, _scaled(a[name], b[name], density_rate), "max |drhodt|")
@@ -147,7 +149,11 @@ def rates_rows(a, b):
     rows += [Row("return_S", _scaled(a["return_S"], b["return_S"], float(np.max(von_mises_stress(a["return_S"])))),
                  "max von Mises stress"),
              Row("return_delta_eps_p", _scaled(a["return_delta_eps_p"], b["return_delta_eps_p"], 1.0), "1"),
-             Row("return_sigma_y", _relative_per_particle(a["return_sigma_y"], b["return_sigma_y"]), "sigma_y")]
+             Row("return_sigma_y", _relative_per_particle(a["return_sigma_y"], b["return_sigma_y"]), "sigma_y"),
+             Row("return_plastic_work", _scaled(a["return_plastic_work"], b["return_plastic_work"], energy),
+                 "max deviatoric energy"),
+             Row("deviatoric_energy", _scaled(a["deviatoric_energy"], b["deviatoric_energy"], energy),
+                 "max deviatoric energy")]
     return rows
 
 

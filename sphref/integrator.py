@@ -18,7 +18,7 @@ import numpy as np
 from sphref import equations, total_lagrangian
 from sphref.kernel import kernel
 from sphref.neighbours import Pairs
-from sphref.plasticity import radial_return
+from sphref.plasticity import radial_return, released_elastic_energy
 from sphref.timing import NO_TIMING
 
 
@@ -268,10 +268,8 @@ def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, tim
     with times.part("plasticity, Eqs. (12)-(16)"):
         if plastic.size:
             returned = radial_return(S_trial[plastic], p.sigma_y[plastic], p.G[plastic], p.H[plastic])
-            released = np.einsum("nij,nij->n", S_trial[plastic], S_trial[plastic]) - np.einsum(
-                "nij,nij->n", returned.S, returned.S
-            )
-            plastic_dissipation[plastic] = p.m[plastic] / p.rho[plastic] * released / (4.0 * p.G[plastic])
+            plastic_dissipation[plastic] = released_elastic_energy(S_trial[plastic], returned.S,
+                                                                   p.m[plastic] / p.rho[plastic], p.G[plastic])
             S_trial[plastic] = returned.S
             p.eps_p[plastic] += returned.delta_eps_p  # Eq. (13)
             p.sigma_y[plastic] = returned.sigma_y  # Eq. (14)

@@ -12,7 +12,8 @@ equation functions on parts of the pair list or of the stress, with the other te
 - d rho/dt (Eq. (3)) = same-body pairs + pairs between bodies + total-Lagrangian bodies (-rho tr L);
 - the velocity gradient L, the strain rate (Eq. (8)) and the rotation rate (Eq. (9));
 - dS/dt (Eq. (7)) = 2G dev(eps_dot) + the Jaumann rotation term S Omega^T + Omega S;
-- the pair list and the radial return (Eqs. (12)-(16)) of the state's S.
+- the pair list and the radial return (Eqs. (12)-(16)) of the state's S, with the plastic work it does and
+  the deviatoric elastic energy V S:S / (4G) it is taken from.
 
 Since Eqs. (3) and (6) are linear in the terms of their pair sums, the parts add up to the totals to
 round-off (tests/test_oracle.py). The results are written as a rates file (docs/oracle.md).
@@ -23,11 +24,11 @@ import numpy as np
 from sphref import equations, io
 from sphref.integrator import evaluate_rates, improved_euler_step, returned_particles, total_lagrangian_rates
 from sphref.neighbours import NeighbourList
-from sphref.plasticity import radial_return
+from sphref.plasticity import radial_return, released_elastic_energy
 from sphref.state import StateError, check_header, load_fields
 
 RATES_FORMAT = "sphref-rates"
-RATES_VERSION = 1
+RATES_VERSION = 2
 ACCELERATION_PARTS = ("pressure", "deviatoric_stress", "artificial_viscosity", "artificial_stress", "contact",
                       "total_lagrangian", "gravity")
 DENSITY_RATE_PARTS = ("same_body", "contact", "total_lagrangian")
@@ -47,7 +48,9 @@ def rate_terms(particles, settings):
     ``dSdt`` and ``dSdt_PART`` for :data:`STRESS_RATE_PARTS` (N, 3, 3); ``viscous_power``,
     ``artificial_stress_power``, ``hourglass_power`` (); the pair list ``pair_i``, ``pair_j``, ``pair_r``,
     ``pair_W`` (P,), ``pair_gradW`` (P, d), ``pair_same_body`` (P,); and the radial return of the
-    state's S, ``return_S`` (N, 3, 3), ``return_delta_eps_p`` and ``return_sigma_y`` (N,).
+    state's S, ``return_S`` (N, 3, 3), ``return_delta_eps_p``, ``return_sigma_y`` and the plastic work
+    it does, ``return_plastic_work`` (N,), with the deviatoric elastic energy of the state's S,
+    ``deviatoric_energy`` (N,), that work is a part of.
     """
     p, s = particles, settings
     total = evaluate_rates(p, p.x, p.v, p.rho, p.S, s, oracle_neighbours(p))
@@ -98,6 +101,10 @@ def rate_terms(particles, settings):
     mapping = radial_return(p.S[returned], p.sigma_y[returned], p.G[returned], p.H[returned])  # Eqs. (12)-(16)
     return_S, return_delta_eps_p, return_sigma_y = p.S.copy(), np.zeros(p.n), p.sigma_y.copy()
     return_S[returned], return_delta_eps_p[returned], return_sigma_y[returned] = mapping
+    volume = p.m / p.rho
+    deviatoric_energy = released_elastic_energy(p.S, np.zeros_like(p.S), volume, p.G)  # all of it: V S:S / (4G)
+    return_plastic_work = np.zeros(p.n)
+    return_plastic_work[returned] = released_elastic_energy(p.S[returned], mapping.S, volume[returned], p.G[returned])
     terms = {
         "dvdt": total.dvdt, **{f"dvdt_{name}": dvdt[name] for name in ACCELERATION_PARTS},
         "drhodt": total.drhodt, **{f"drhodt_{name}": drhodt[name] for name in DENSITY_RATE_PARTS},
@@ -108,6 +115,7 @@ def rate_terms(particles, settings):
         "pair_i": pairs.i, "pair_j": pairs.j, "pair_r": pairs.r_ab, "pair_W": pairs.W_ab,
         "pair_gradW": np.ascontiguousarray(pairs.gradW_ab.T), "pair_same_body": pairs.same_body,
         "return_S": return_S, "return_delta_eps_p": return_delta_eps_p, "return_sigma_y": return_sigma_y,
+        "return_plastic_work": return_plastic_work, "deviatoric_energy": deviatoric_energy,
     }
     return {name: value if value.dtype.kind in "biu" else np.asarray(value, dtype=np.float64)
             for name, value in terms.items()}
@@ -128,7 +136,8 @@ def rates_shapes():
             "viscous_power": (), "artificial_stress_power": (), "hourglass_power": (),
             "pair_i": ("P",), "pair_j": ("P",), "pair_r": ("P",), "pair_W": ("P",), "pair_gradW": ("P", "d"),
             "pair_same_body": ("P",), "return_S": tensor, "return_delta_eps_p": particle_scalar,
-            "return_sigma_y": particle_scalar}
+            "return_sigma_y": particle_scalar, "return_plastic_work": particle_scalar,
+            "deviatoric_energy": particle_scalar}
 
 
 def read_rates(path):

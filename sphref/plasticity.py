@@ -56,3 +56,14 @@ def radial_return(S_trial, sigma_y, G, H):
     sigma_y_new = sigma_y + H * delta_eps_p
     r_s = np.where(yielding, sigma_y_new / np.where(yielding, sigma_vm, 1.0), 1.0)
     return ReturnMapping(S=r_s[:, None, None] * S_trial, delta_eps_p=delta_eps_p, sigma_y=sigma_y_new)
+
+
+def released_elastic_energy(S_trial, S_returned, volume, G):
+    """Elastic energy a return mapping (Eqs. (15)-(16)) takes out of storage: V (S_tr:S_tr - S:S) / (4G).
+
+    S:S / (4G) is the deviatoric elastic energy per unit volume, so this is the plastic work of the
+    return, which the energy ledger books as dissipated. ``volume`` is m / rho (per metre of depth in
+    2-D); arrays are (N, 3, 3) and (N,). Returns (N,), J (J/m in 2-D).
+    """
+    released = np.einsum("nij,nij->n", S_trial, S_trial) - np.einsum("nij,nij->n", S_returned, S_returned)
+    return volume * released / (4.0 * G)

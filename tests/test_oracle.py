@@ -102,7 +102,7 @@ def test_contact_is_the_only_part_between_bodies_apart():
     assert not terms["dvdt_contact"].any() and not terms["drhodt_contact"].any()
 
 
-def test_the_return_mapping_is_that_of_the_step():
+def test_the_return_mapping_and_its_plastic_work_are_those_of_the_step():
     p, settings = random_state(7, 2, False, 1.0, True, False, True, 1.5)
     terms = rate_terms(p, settings)
     vm = np.sqrt(1.5 * np.einsum("nij,nij->n", terms["return_S"], terms["return_S"]))
@@ -113,6 +113,11 @@ def test_the_return_mapping_is_that_of_the_step():
     np.testing.assert_allclose(terms["return_sigma_y"][plastic] - p.sigma_y[plastic],
                                p.H[plastic] * terms["return_delta_eps_p"][plastic], rtol=1e-12)
     assert np.all(terms["return_sigma_y"][~plastic] == np.inf)
+    trial_vm = np.sqrt(1.5 * np.einsum("nij,nij->n", p.S, p.S))
+    np.testing.assert_allclose(terms["deviatoric_energy"], p.m / p.rho * trial_vm**2 / (6.0 * p.G), rtol=1e-12)
+    np.testing.assert_allclose(terms["return_plastic_work"],  # S:S = 2/3 sigma_vm^2, so V (S_tr:S_tr - S:S) / (4G)
+                               terms["deviatoric_energy"] * (1.0 - (vm / trial_vm) ** 2), rtol=1e-9, atol=0.0)
+    assert not terms["return_plastic_work"][~yielded].any()
 
 
 def test_the_pair_list_is_every_pair_within_2h_outside_total_lagrangian_bodies():

@@ -124,7 +124,7 @@ def rates_file(state_file, tmp_path_factory):
 
 def test_identical_files_pass_and_a_changed_field_fails_by_name(state_file, rates_file, tmp_path, capsys):
     assert cli.main(["compare", str(rates_file), str(rates_file)]) == 0
-    assert "28 of 28 fields within the fp64 profile" in capsys.readouterr().out
+    assert "30 of 30 fields within the fp64 profile" in capsys.readouterr().out
     fields = oracle.read_rates(rates_file)
     fields["dvdt_pressure"] = fields["dvdt_pressure"] * (1 + 1e-9)
     io.write_npz(tmp_path / "changed.npz", fields)

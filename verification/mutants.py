@@ -146,7 +146,7 @@ def answer_with(solver, suite, outputs):
 
 def failing_fields(outcome):
     """The fields an outcome names as beyond the profile ('missing' or 'unreadable' as themselves)."""
-    if outcome.detail in ("missing",) or outcome.detail.startswith("unreadable"):
+    if outcome.detail == "missing" or outcome.detail.startswith("unreadable"):
         return [outcome.detail.split(":")[0]]
     return [part.split()[0] for part in outcome.detail.split("; ")]
 

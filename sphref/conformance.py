@@ -30,7 +30,7 @@ from sphref.scene import scene_from_dict
 from sphref.state import read_state, write_state
 
 SUITE_FORMAT = "sphref-conformance"
-SUITE_VERSION = 1
+SUITE_VERSION = 2  # 2: its rates answers are rates files of version 2 (with the plastic work)
 MANIFEST = "manifest.json"
 N_STEPS = 10
 DT_FRACTION = 0.3  # dt is this fraction of the stable time step of the state (integrator.time_step, C = 1)

@@ -2,9 +2,10 @@
 
 Every text file of the checkout (those git tracks or would track; without git, every file outside
 .git, .venv, runs and caches) is searched for references a reader of the repository cannot follow:
-documents kept elsewhere (DESIGN.md, STYLE.md, a shared directory beside the checkout) and
-issue-tracker references (an issue by number, a link to an issue or pull request). A reason belongs
-in the code, the docs or the commit message, in words. This file is left out: it names them.
+a markdown document that is not in the repository, an item of a note kept elsewhere (a capitalised
+note name with an item number), a directory beside the checkout, and issue-tracker references (an
+issue by number, a link to an issue or pull request). A reason belongs in the code, the docs or the
+commit message, in words.
 """
 
 import re
@@ -13,16 +14,16 @@ import subprocess
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+MARKDOWN_DOCUMENT = re.compile(r"[\w./-]*\b\w+\.md\b")
 OUTSIDE_REFERENCES = re.compile(
-    r"DESIGN\.md|STYLE\.md|\bDESIGN item"  # documents that are not in the repository, by name or item
-    r"|\.\./shared"  # a directory beside the checkout
-    r"|\bissues?\s*#?\s*\d+"  # "issue 12", "issue #12", "issues #3"
+    r"\b[A-Z]{4,} items?\s+\d+"  # an item of a note, cited by number
+    r"|\.\./(?!\.)[\w-]+/"  # a directory beside the checkout
+    r"|\bissues?\s*#?\s*\d+"  # an issue by its number
     r"|/(?:issues|pull)/\d+",  # a link to an issue or a pull request
     re.IGNORECASE,
 )
 NOT_THE_REPOSITORY = {".git", ".venv", ".pytest_cache", ".hypothesis", "__pycache__", "build", "runs",
                       "verification-report"}  # without git: what git keeps out or ignores
-THIS_FILE = Path(__file__).resolve().relative_to(ROOT)
 
 
 def repository_files():
@@ -47,23 +48,36 @@ def text_of(path):
         return None
 
 
-def outside_references(text):
-    """(line number, reference) of every reference to something outside the repository in ``text``."""
-    return [(number, match.group()) for number, line in enumerate(text.splitlines(), start=1)
-            for match in OUTSIDE_REFERENCES.finditer(line)]
+def outside_references(text, documents):
+    """(line number, reference) of every reference to something outside the repository in ``text``;
+    ``documents`` are the repository's file paths as strings, against which a cited .md is looked up."""
+    found = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        found += [(number, match.group()) for match in OUTSIDE_REFERENCES.finditer(line)]
+        found += [(number, name) for name in MARKDOWN_DOCUMENT.findall(line)
+                  if Path(name).name not in {Path(document).name for document in documents}]
+    return found
 
 
 def test_the_patterns_find_what_they_are_for():
-    for reference in ("see DESIGN.md", "Table 1 wall, DESIGN item 1", "as STYLE.md says", "in ../shared/notes", "fixes issue 12",
-                      "see Issue #7", "github.com/owner/repo/issues/3", "merged in /pull/41"):
-        assert outside_references(reference), reference
-    for innocent in ("decision 14 of docs/modelling.md", "no issue here", "issues with the clamp", "pull 3 rows"):
-        assert not outside_references(innocent), innocent
+    documents = ["README.md", "docs/modelling.md", "verification/paper/REPORT.md"]
+    # built from parts, so that this file does not itself hold the references it tests for
+    number, note, beside = 12, "NOTES", "../" + "elsewhere/notes"
+    for reference in (f"see {note}.md", f"Table 1 wall, {note} item {number}", f"in {beside}",
+                      f"fixes issue {number}", f"see Issue #{number}", f"github.com/owner/repo/issues/{number}",
+                      f"merged in /pull/{number}", "as docs/other" + ".md says"):
+        assert outside_references(reference, documents), reference
+    for innocent in ("decision 14 of docs/modelling.md", "its REPORT.md", "DIR/REPORT.md",
+                     "see [the paper](verification/paper/REPORT.md)",
+                     "no issue here", "issues with the clamp", "pull 3 rows", "Table 1 wall, item 3 of the list",
+                     "cd ../main"):
+        assert not outside_references(innocent, documents), innocent
 
 
 def test_no_file_refers_to_anything_outside_the_repository():
     files = repository_files()
     assert Path("README.md") in files and Path("sphref/cli.py") in files  # the listing found the checkout
-    found = [f"{path}:{number}: {reference}" for path in files if path != THIS_FILE
-             and (text := text_of(path)) is not None for number, reference in outside_references(text)]
+    documents = [str(path) for path in files]
+    found = [f"{path}:{number}: {reference}" for path in files
+             if (text := text_of(path)) is not None for number, reference in outside_references(text, documents)]
     assert not found, "references to something outside the repository:\n" + "\n".join(found)

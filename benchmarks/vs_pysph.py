@@ -1,6 +1,6 @@
 """Time the colliding rings in sphref and, where it is installed, in PySPH, per particle-step.
 
-    python benchmarks/vs_pysph.py [--pysph-python /tmp/pysph-venv/bin/python] [--out benchmarks/vs_pysph.json]
+    python benchmarks/vs_pysph.py [--pysph-python PYTHON] [--out benchmarks/vs_pysph.json]
 
 The problem is the built-in scene ``rings``: Gray, Monaghan & Swift (2001), SPH elastic dynamics,
 with the parameters of PySPH's rings example (pysph/examples/solid_mech/rings.py: E = 1e7 Pa,
@@ -39,7 +39,6 @@ BLOCKS = 5
 PARTICLE_STEPS_PER_BLOCK = 200_000  # steps per block = this / particles, at least 3
 RING_AREA = 3.141592653589793 * (0.04**2 - 0.03**2)  # m^2, each ring's (scene rings)
 ROUNDS = 2
-DEFAULT_PYSPH_PYTHON = "/tmp/pysph-venv/bin/python"
 README = Path(__file__).with_name("README.md")
 TABLE_BEGIN, TABLE_END = "<!-- vs_pysph table: begin -->", "<!-- vs_pysph table: end -->"
 
@@ -226,8 +225,8 @@ def write_table_into_readme(results):
     begin, end = text.index(TABLE_BEGIN) + len(TABLE_BEGIN), text.index(TABLE_END)
     load = results["load_average"]
     note = (f"Measured {results['date']} on this {results['machine']['cores']}-core machine, one core per case, "
-            f"while other work shared it (1-minute load average {load['start']:.1f} at the start and "
-            f"{load['end']:.1f} at the end: the other core was busy for part of the time); {results['method']}.")
+            f"1-minute load average {load['start']:.1f} at the start and {load['end']:.1f} at the end (the "
+            f"benchmark itself adds 1: above that, other work shared the machine); {results['method']}.")
     if not results["pysph"]["available"]:
         note += f" PySPH was not importable ({results['pysph']['why']}), so sphref's column only."
     README.write_text(text[:begin] + "\n" + note + "\n\n" + table(results) + "\n" + text[end:])
@@ -235,7 +234,7 @@ def write_table_into_readme(results):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--pysph-python", default=DEFAULT_PYSPH_PYTHON,
+    parser.add_argument("--pysph-python", default=sys.executable,
                         help="the Python interpreter that has PySPH installed")
     parser.add_argument("--out", default=str(Path(__file__).with_name("vs_pysph.json")))
     parser.add_argument("--child", choices=("sphref", "pysph"), help=argparse.SUPPRESS)

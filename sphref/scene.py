@@ -210,15 +210,18 @@ def _check_type(value, annotation, key):
     raise TypeError(f"unsupported annotation {annotation} for {key}")
 
 
-def _build(cls, table, prefix):
-    """Build dataclass ``cls`` from a TOML table, rejecting unknown keys and wrong types."""
+def _build(cls, table, prefix, also_known=()):
+    """Build dataclass ``cls`` from a TOML table, rejecting unknown keys and wrong types.
+
+    ``also_known`` are keys the table may have had, read before it got here (they are named in the
+    message about an unknown key, so that it lists every key a user may write)."""
     if not isinstance(table, dict):
         raise SceneError(f"{prefix} must be a table")
     hints = typing.get_type_hints(cls)
     known = {f.name: f for f in dataclasses.fields(cls)}
     for key in table:
         if key not in known:
-            raise SceneError(f"unknown key '{prefix}.{key}' (known: {', '.join(known)})")
+            raise SceneError(f"unknown key '{prefix}.{key}' (known: {', '.join([*known, *also_known])})")
     values = {}
     for name, spec in known.items():
         if name in table:
@@ -243,11 +246,12 @@ def _build_material(table, prefix):
             (missing,) = [key for key in pair if key not in keys]
             raise SceneError(f"{prefix}.{keys[0]} is given without {prefix}.{missing}: give both")
     if not given[1]:
-        return _build(Material, table, prefix)
+        return _build(Material, table, prefix, also_known=ELASTIC_PAIRS[1])
     youngs_modulus, poisson_ratio = (_check_type(table[key], float, f"{prefix}.{key}") for key in ELASTIC_PAIRS[1])
     bulk_modulus, shear_modulus = bulk_and_shear_moduli(youngs_modulus, poisson_ratio)
     rest = {key: value for key, value in table.items() if key not in ELASTIC_PAIRS[1]}
-    return _build(Material, {**rest, "bulk_modulus": bulk_modulus, "shear_modulus": shear_modulus}, prefix)
+    return _build(Material, {**rest, "bulk_modulus": bulk_modulus, "shear_modulus": shear_modulus}, prefix,
+                  also_known=ELASTIC_PAIRS[1])
 
 
 def _positive(value, key):
@@ -388,7 +392,7 @@ def scene_from_dict(raw):
             simulation_table = accuracy.expand(simulation_table, bodies_table if isinstance(bodies_table, dict) else {})
         except accuracy.AccuracyError as error:
             raise SceneError(str(error)) from None
-    sim = _build(SimulationSettings, simulation_table, "simulation")
+    sim = _build(SimulationSettings, simulation_table, "simulation", also_known=("accuracy",))
     _validate_simulation(sim)
     materials = {}
     for name, table in _table(raw, "materials").items():

@@ -135,6 +135,18 @@ def test_unknown_key_is_an_error_naming_the_key(overrides, named):
         load_scene("plastic-projectile", overrides)
 
 
+@pytest.mark.parametrize("overrides, listed", [
+    (["simulation.resoluton=0.02"], ("resolution", "accuracy")),  # accuracy is read before the table is built
+    (["materials.projectile.yeild_stress=5e6"], ("bulk_modulus", "youngs_modulus", "poisson_ratio")),
+])
+def test_an_unknown_key_message_lists_every_key_a_user_may_write(overrides, listed):
+    with pytest.raises(SceneError) as refusal:
+        load_scene("plastic-projectile", overrides)
+    known = str(refusal.value).split("known: ")[1]
+    for key in listed:
+        assert key in known.replace(")", "").split(", "), key
+
+
 @pytest.mark.parametrize(
     "overrides, named",
     [

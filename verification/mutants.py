@@ -208,6 +208,8 @@ def _cases_and_fields(caught):
 
 def write_report(results, seconds):
     """REPORT.md: one row per mutant, the cases and fields that catch it at fp64 and whether fp32 does too."""
+    from sphref import io
+
     mutants = results["mutants"]
     caught = sum(bool(r["caught"]["fp64"]) for r in mutants)
     lines = ["# Mutants: the answer key catches seeded bugs", "",
@@ -224,8 +226,8 @@ def write_report(results, seconds):
         lines.append(f"| `{r['mutant']}` | {r['file']} | {r['bug']}{note} | {len(fp64)} of {r['answers']} | "
                      f"{len(fp32)} | {_cases_and_fields(fp64) or '**survived**'} |")
     OUT.mkdir(exist_ok=True)
-    (OUT / "REPORT.md").write_text("\n".join(lines) + "\n")
-    (OUT / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    io.write_atomic(OUT / "REPORT.md", "\n".join(lines) + "\n")
+    io.write_atomic(OUT / "results.json", json.dumps(results, indent=1) + "\n")
 
 
 def main():

@@ -133,7 +133,7 @@ Not compared (no counterpart in PySPH's scheme):
 If PySPH is not installed where the tests run, `tests/test_pysph_comparison.py` skips, saying so;
 this report is the measured result.
 """
-    (HERE / "REPORT.md").write_text(text)
+    io.write_atomic(HERE / "REPORT.md", text)
 
 
 def main(argv=None):

@@ -12,6 +12,7 @@ from pathlib import Path
 import matplotlib.ticker
 import numpy as np
 
+from sphref import io
 from verification.record import markdown_table, new_figure, save_figure
 from verification.stability.cases import AXES, BASE
 
@@ -126,7 +127,7 @@ def write_report(results, out_dir):
         lines += [markdown_table(["value", "outcome", "energy residual", "COR", "wall deflection (m)", "steps",
                                   "wall time (s)", "message"], rows, [None, None, None, ".3f", ".3f", "d", ".1f", None]),
                   ""]
-    (out_dir / "REPORT.md").write_text("\n".join(lines) + "\n")
+    io.write_atomic(out_dir / "REPORT.md", "\n".join(lines) + "\n")
 
 
 def _percent(fraction):

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sphref import io
 from verification.record import markdown_table, new_figure, save_figure
 from verification.tradeoff.cases import BY_NAME, KNOBS, PROBLEMS, SCENE_NEXT_COARSER, SCENE_OPTIONS, SCENE_REFERENCE
 from verification.tradeoff.measure import ROOT, scene_values
@@ -124,7 +125,7 @@ def write_report(results, known, out_dir):
                   "", "</details>", ""]
     lines += _findings(results)
     lines += _presets_section(results)
-    (out_dir / "REPORT.md").write_text("\n".join(lines) + "\n")
+    io.write_atomic(out_dir / "REPORT.md", "\n".join(lines) + "\n")
 
 
 def _findings(results):

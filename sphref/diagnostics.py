@@ -51,10 +51,10 @@ def elastic_energy(particles):
     return float(np.sum(p.m * (volumetric + deviatoric)))
 
 
-def in_contact(pairs, body_id, body):
-    """True if any pair joins a particle of body ``body_id`` to a particle of another body."""
-    cross = ~pairs.same_body & pairs.interacting
-    return bool(np.any(body[pairs.i[cross]] == body_id) or np.any(body[pairs.j[cross]] == body_id))
+def in_contact(contact_pairs, body_id, body):
+    """True if any of the ``contact_pairs`` (2, C) of particles of different bodies closer than 2h
+    (:attr:`sphref.integrator.Rates.contact_pairs`) has a particle of body ``body_id``."""
+    return bool(np.any(body[contact_pairs] == body_id))
 
 
 def count_pieces(x, support_radius):

@@ -100,49 +100,97 @@ class Rates:
     dSdt: np.ndarray  # (N, 3, 3) deviatoric stress rate, Eq. (7)
     viscous_power: float  # rate of kinetic energy removed by Pi_ab (>= 0)
     artificial_stress_power: float  # rate of work done on the particles by the artificial stress
-    pairs: Pairs  # the pair list of this evaluation
+    contact_pairs: np.ndarray  # (2, C) the particles of each pair of different bodies closer than 2h
     hourglass_power: float = 0.0  # rate of work done by the hourglass control of total-Lagrangian bodies
     L: np.ndarray | None = None  # (N, 3, 3) velocity gradient, the input of Eqs. (8)-(9)
+
+
+@dataclass
+class PairSums:
+    """The pair sums of one force evaluation over a list of pairs: Eqs. (3) and (6), the velocity gradient
+    and the energy ledger's powers (:func:`pair_sums`)."""
+
+    dvdt: np.ndarray  # (n, d)
+    drhodt: np.ndarray  # (n,)
+    L: np.ndarray  # (n, 3, 3)
+    viscous_power: float
+    artificial_stress_power: float
+    contact_pairs: np.ndarray  # (2, C), counted from the first particle of the pairs' rows
+
+
+def pair_sums(pairs, m, c0, h, v, rho, sigma, P, R, settings, times=NO_TIMING):
+    """Eqs. (3) and (6), the velocity gradient and the powers of the viscosity and the artificial stress
+    over ``pairs``; every per-particle argument is that of the pairs' rows (``pairs.rows``).
+
+    ``R`` is the artificial stress of :func:`sphref.equations.artificial_stress`, or None when it is off.
+    """
+    with times.part("pressure and stress, Eqs. (5), (10)"):
+        v_ab = equations.pair_velocity(pairs, v)
+    Pi = None
+    if settings.viscosity:
+        with times.part("artificial viscosity"):
+            Pi = equations.artificial_viscosity(pairs, v_ab, rho, c0, h, settings.alpha, settings.beta)
+    artificial_stress_term = None
+    if R is not None:
+        with times.part("artificial stress"):
+            artificial_stress_term = equations.artificial_stress_pair_term(
+                pairs, R, settings.W_dx, settings.artificial_stress_exponent,
+                only_where_tensile=settings.skip_inactive_physics)
+    with times.part("momentum, Eq. (6)"):
+        dvdt = equations.acceleration(pairs, m, rho, sigma, P, Pi, None, artificial_stress_term)
+    with times.part("continuity, Eq. (3)"):
+        drhodt = equations.density_rate(pairs, m, v_ab, P)
+    with times.part("velocity gradient"):
+        L = equations.velocity_gradient(pairs, m, v_ab, rho)
+    with times.part("energy ledger"):
+        viscous_power = 0.0 if Pi is None else equations.artificial_viscosity_power(pairs, m, v_ab, Pi)
+        artificial_stress_power = 0.0
+        if artificial_stress_term is not None:
+            artificial_stress_power = equations.artificial_stress_power(pairs, m, v_ab, artificial_stress_term)
+        touching = ~pairs.same_body & pairs.interacting
+    return PairSums(dvdt=dvdt, drhodt=drhodt, L=L, viscous_power=viscous_power,
+                    artificial_stress_power=artificial_stress_power,
+                    contact_pairs=np.stack([pairs.i[touching], pairs.j[touching]]))
 
 
 def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMING):
     """All rates at state (x, v, rho, S); S must already be plastically limited (Sec. 2.3).
 
     ``neighbours`` is a :class:`sphref.neighbours.NeighbourList` for these particles; ``times`` a
-    :class:`sphref.timing.PartTimes` that collects the time of each part.
+    :class:`sphref.timing.PartTimes` that collects the time of each part. The pair sums are taken
+    block by block (:meth:`sphref.neighbours.NeighbourList.blocks`) and added up.
     """
     p = particles
     if settings.reference is not None and neighbours.total_lagrangian is None:
         raise ValueError("the neighbour list keeps the pairs inside total-Lagrangian bodies, which would count "
                          "them twice: build it with NeighbourList.for_particles")
-    with times.part("neighbour search"):
-        pairs = neighbours.pairs(x)
     with times.part("pressure and stress, Eqs. (5), (10)"):
-        v_ab = equations.pair_velocity(pairs, v)
         P = equations.pressure(rho, p.rho0, p.c0)  # Eq. (10)
         sigma = equations.stress_tensor(P, S)  # Eq. (5)
-    Pi = None
-    if settings.viscosity:
-        with times.part("artificial viscosity"):
-            Pi = equations.artificial_viscosity(pairs, v_ab, rho, p.c0, p.h, settings.alpha, settings.beta)
-    artificial_stress_term = None
+    R = None
     if settings.artificial_stress_epsilon is not None:
         with times.part("artificial stress"):
             R = equations.artificial_stress(sigma, rho, settings.artificial_stress_epsilon, p.dim)
-            artificial_stress_term = equations.artificial_stress_pair_term(
-                pairs, R, settings.W_dx, settings.artificial_stress_exponent,
-                only_where_tensile=settings.skip_inactive_physics)
-    with times.part("momentum, Eq. (6)"):
-        dvdt = equations.acceleration(pairs, p.m, rho, sigma, P, Pi, settings.gravity, artificial_stress_term)
-    with times.part("continuity, Eq. (3)"):
-        drhodt = equations.density_rate(pairs, p.m, v_ab, P)
-    with times.part("velocity gradient"):
-        L = equations.velocity_gradient(pairs, p.m, v_ab, rho)
-    with times.part("energy ledger"):
-        viscous_power = 0.0 if Pi is None else equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi)
-        artificial_stress_power = 0.0
-        if artificial_stress_term is not None:
-            artificial_stress_power = equations.artificial_stress_power(pairs, p.m, v_ab, artificial_stress_term)
+    dvdt, drhodt, L = np.zeros((p.n, p.dim)), np.zeros(p.n), np.zeros((p.n, 3, 3))
+    viscous_power = artificial_stress_power = 0.0
+    contact_pairs = []
+    blocks = neighbours.blocks(x)
+    while True:
+        with times.part("neighbour search"):
+            pairs = next(blocks, None)
+        if pairs is None:
+            break
+        r = pairs.rows
+        block = pair_sums(pairs, p.m[r], p.c0[r], p.h, v[r], rho[r], sigma[r], P[r], None if R is None else R[r],
+                          settings, times)
+        dvdt[r] += block.dvdt
+        drhodt[r] += block.drhodt
+        L[r] += block.L
+        viscous_power += block.viscous_power
+        artificial_stress_power += block.artificial_stress_power
+        contact_pairs.append(block.contact_pairs + r.start)
+    if settings.gravity is not None:
+        dvdt += settings.gravity
     hourglass_power = 0.0
     if settings.reference is not None:  # inside total-Lagrangian bodies, from the reference configuration
         with times.part("total-Lagrangian bodies"):
@@ -156,7 +204,9 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMIN
     with times.part("stress rate, Eqs. (7)-(9)"):
         dSdt = equations.deviatoric_stress_rate(S, equations.strain_rate(L), equations.rotation_rate(L), p.G)
     return Rates(dvdt=dvdt, drhodt=drhodt, dSdt=dSdt, viscous_power=viscous_power,
-                 artificial_stress_power=artificial_stress_power, pairs=pairs, hourglass_power=hourglass_power, L=L)
+                 artificial_stress_power=artificial_stress_power,
+                 contact_pairs=np.concatenate(contact_pairs, axis=1) if contact_pairs else np.zeros((2, 0), dtype=int),
+                 hourglass_power=hourglass_power, L=L)
 
 
 @dataclass

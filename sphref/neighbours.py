@@ -10,14 +10,26 @@ until some particle has moved more than skin/2. Pairs in the list that are farth
 have W = 0 and grad W = 0 (the kernel's compact support), so they add exactly nothing to any sum.
 Keeping them, rather than filtering at every evaluation, lets the list's scatter operators be built
 once per rebuild. ``benchmarks/README.md`` has the measured saving.
+
+The solver walks the list in blocks of at most :data:`BLOCK_PAIRS` pairs (:meth:`NeighbourList.blocks`).
+Every equation is a sum over pairs, so the rates are the sums of the blocks' rates; but a block's
+pair arrays fit in the processor's cache, where NumPy's element-wise passes over them run two to three
+times faster than over arrays of a million pairs, and a force evaluation's memory no longer grows with
+the number of pairs. Each block is a :class:`Pairs` of its own over the consecutive particles it
+touches (``Pairs.rows``), so the equations are the same functions for a block and for the whole list.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel_and_derivative
+
+
+BLOCK_PAIRS = 8192
+"""Pairs per block: 64 kB per pair array, so that a block's arrays stay in the cache and below glibc's
+threshold for giving freed memory back to the operating system (benchmarks/README.md)."""
 
 
 class PairScatter:
@@ -55,7 +67,7 @@ class Pairs:
     Attributes
     ----------
     i, j : (P,) int arrays
-        Particle indices of each pair, a = i and b = j.
+        Particle indices of each pair, a = i and b = j, counted from ``rows.start``.
     x_ab : (d, P)
         r_a - r_b.
     r_ab : (P,)
@@ -68,6 +80,10 @@ class Pairs:
         True where both particles belong to the same body.
     scatter : PairScatter
         The segment-sum operator of this pair list.
+    rows : slice
+        The particles the pairs join: per-particle arrays given to the equations with these pairs are
+        ``array[rows]``, and their sums are the rates of those particles. All of them for a whole list;
+        a range of consecutive particles for a block (:meth:`NeighbourList.blocks`).
     """
 
     i: np.ndarray
@@ -78,6 +94,7 @@ class Pairs:
     gradW_ab: np.ndarray
     same_body: np.ndarray
     scatter: PairScatter
+    rows: slice = field(default_factory=lambda: slice(None))
 
     @property
     def n_particles(self):
@@ -93,7 +110,18 @@ class Pairs:
         i, j = self.i[mask], self.j[mask]
         return Pairs(i=i, j=j, x_ab=self.x_ab[:, mask], r_ab=self.r_ab[mask], W_ab=self.W_ab[mask],
                      gradW_ab=self.gradW_ab[:, mask], same_body=self.same_body[mask],
-                     scatter=PairScatter(i, j, self.n_particles))
+                     scatter=PairScatter(i, j, self.n_particles), rows=self.rows)
+
+    @classmethod
+    def from_separations(cls, x_ab, i, j, same_body, scatter, h, rows=slice(None)):
+        """The pairs (i, j) with separations x_ab (d, P) and the rest of their geometry: r_ab, W_ab, grad_a W_ab."""
+        r_ab = np.sqrt(np.einsum("kp,kp->p", x_ab, x_ab))
+        if np.any(r_ab == 0.0):
+            k = np.argmin(r_ab)
+            raise ValueError(f"particles {i[k] + (rows.start or 0)} and {j[k] + (rows.start or 0)} share the same position")
+        W_ab, dWdr = kernel_and_derivative(r_ab, h, x_ab.shape[0])
+        return cls(i=i, j=j, x_ab=x_ab, r_ab=r_ab, W_ab=W_ab, gradW_ab=dWdr / r_ab * x_ab,  # dW/dr r_ab / |r_ab|
+                   same_body=same_body, scatter=scatter, rows=rows)
 
     def sum_over_pairs(self, term_a, term_b):
         """Per-particle sums: out[a] = sum of term_a where i = a, plus term_b where j = a.
@@ -159,34 +187,51 @@ class NeighbourList:
         ij = self._query(x, SUPPORT_RADIUS_IN_H * self.h + self.skin)
         if self.total_lagrangian is not None:
             ij = ij[~((self.body[ij[:, 0]] == self.body[ij[:, 1]]) & self.total_lagrangian[ij[:, 0]])]
-        order = np.lexsort((ij[:, 1], ij[:, 0]))  # sorted pairs gather and scatter with better locality
+        # sorted pairs gather and scatter with better locality; the pairs between bodies go last, so that
+        # the few blocks holding them are the only ones whose particles are far apart
+        same_body = self.body[ij[:, 0]] == self.body[ij[:, 1]]
+        order = np.lexsort((ij[:, 1], ij[:, 0], ~same_body))
         self._i, self._j = np.ascontiguousarray(ij[order, 0]), np.ascontiguousarray(ij[order, 1])
-        self._same_body = self.body[self._i] == self.body[self._j]
+        self._same_body = same_body[order]
         self._scatter = PairScatter(self._i, self._j, len(x))
+        self._blocks = [_PairBlock.of(self._i[k:k + BLOCK_PAIRS], self._j[k:k + BLOCK_PAIRS],
+                                      self._same_body[k:k + BLOCK_PAIRS]) for k in range(0, len(self._i), BLOCK_PAIRS)]
         self._reference = x.copy()
         self.builds += 1
 
     def pairs(self, x):
-        """The pair list at positions x (N, d), with its geometry."""
+        """The whole pair list at positions x (N, d), with its geometry."""
         if self._needs_rebuild(x):
             self._rebuild(x)
         i, j = self._i, self._j
-        x_ab = self._separations(x, i, j)
-        r_ab = np.sqrt(np.einsum("kp,kp->p", x_ab, x_ab))
-        if np.any(r_ab == 0.0):
-            a = i[np.argmin(r_ab)]
-            raise ValueError(f"particle {a} and another share the same position {x[a]}")
-        W_ab, dWdr = kernel_and_derivative(r_ab, self.h, x.shape[1])
-        return Pairs(
-            i=i,
-            j=j,
-            x_ab=x_ab,
-            r_ab=r_ab,
-            W_ab=W_ab,
-            gradW_ab=dWdr / r_ab * x_ab,  # grad_a W_ab = dW/dr r_ab / |r_ab|
-            same_body=self._same_body,
-            scatter=self._scatter,
-        )
+        return Pairs.from_separations(self._separations(x, i, j), i, j, self._same_body, self._scatter, self.h)
+
+    def blocks(self, x):
+        """The pair list at positions x (N, d) as blocks of at most :data:`BLOCK_PAIRS` pairs, each a
+        :class:`Pairs` over the particles ``rows`` it joins; together they are :meth:`pairs`."""
+        if self._needs_rebuild(x):
+            self._rebuild(x)
+        for b in self._blocks:
+            yield Pairs.from_separations(self._separations(x[b.rows], b.i, b.j), b.i, b.j, b.same_body, b.scatter,
+                                         self.h, b.rows)
+
+
+@dataclass
+class _PairBlock:
+    """The part of a pair list that stays fixed between rebuilds: its pairs, counted from ``rows.start``."""
+
+    rows: slice
+    i: np.ndarray
+    j: np.ndarray
+    same_body: np.ndarray
+    scatter: PairScatter
+
+    @classmethod
+    def of(cls, i, j, same_body):
+        first, last = int(min(i.min(), j.min())), int(max(i.max(), j.max()))
+        i, j = i - first, j - first
+        return cls(rows=slice(first, last + 1), i=i, j=j, same_body=same_body,
+                   scatter=PairScatter(i, j, last + 1 - first))
 
 
 def find_pairs(x, h, body):

@@ -273,7 +273,7 @@ class Contact(Observer):
 
     def after_step(self, run):
         t_start = run.t - run.record.dt  # the rates, hence the pairs, are those at the start of the step
-        self.in_contact = diagnostics.in_contact(run.record.rates.pairs, self.body_id, run.particles.body)
+        self.in_contact = diagnostics.in_contact(run.record.rates.contact_pairs, self.body_id, run.particles.body)
         if self.in_contact:
             self.first_contact = t_start if self.first_contact is None else self.first_contact
             self.last_contact = run.t

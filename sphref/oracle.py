@@ -53,8 +53,9 @@ def rate_terms(particles, settings):
     ``deviatoric_energy`` (N,), that work is a part of.
     """
     p, s = particles, settings
-    total = evaluate_rates(p, p.x, p.v, p.rho, p.S, s, oracle_neighbours(p))
-    pairs = total.pairs
+    neighbours = oracle_neighbours(p)
+    total = evaluate_rates(p, p.x, p.v, p.rho, p.S, s, neighbours)
+    pairs = neighbours.pairs(p.x)
     same, contact = pairs.subset(pairs.same_body), pairs.subset(~pairs.same_body)
     P = equations.pressure(p.rho, p.rho0, p.c0)  # Eq. (10)
     sigma = equations.stress_tensor(P, p.S)  # Eq. (5)

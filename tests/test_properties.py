@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from sphref import equations
+from sphref.neighbours import NeighbourList
 from sphref.plasticity import radial_return, von_mises_stress
 
 from helpers import DX, G_WALL, H_OVER_DX, RHO0, build_cloud, lattice, rates_of
@@ -245,7 +246,7 @@ def test_radial_return_lands_on_the_updated_yield_surface(trial, traceless):
 
 @given(clouds())
 def test_artificial_viscosity_never_adds_kinetic_energy(p):
-    pairs = rates_of(p).pairs
+    pairs = NeighbourList(p.h, p.body, skin=0.0).pairs(p.x)
     v_ab = equations.pair_velocity(pairs, p.v)
     Pi = equations.artificial_viscosity(pairs, v_ab, p.rho, p.c0, p.h, 1.0, 2.0)
     assert np.all(Pi >= 0.0)

@@ -81,8 +81,8 @@ MUTANTS = (
            "3: 1.0 / np.pi}", "3: 3.0 / (2.0 * np.pi)}",
            "the cubic spline's 3-D normalisation 3/(2 pi) of the other kernel convention instead of 1/pi"),
     Mutant("continuity-same-body-only", "integrator.py",
-           "drhodt = equations.density_rate(pairs, p.m, v_ab, P)",
-           "drhodt = equations.density_rate(pairs.subset(pairs.same_body), p.m, "
+           "drhodt = equations.density_rate(pairs, m, v_ab, P)",
+           "drhodt = equations.density_rate(pairs.subset(pairs.same_body), m, "
            "equations.pair_velocity(pairs.subset(pairs.same_body), v), P)",
            "the continuity equation (3) over same-body pairs only"),
     Mutant("artificial-stress-exponent-plus-one", "equations.py",

@@ -225,11 +225,11 @@ def total_lagrangian_rates(p, x, v, rho, sigma, settings):
     reference = settings.reference
     members = reference.members
     F = reference.gradient(x)
-    F_inverse = np.linalg.inv(F)
+    F_inverse, J = total_lagrangian.inverse_and_determinant(F)
     L = reference.gradient(v) @ F_inverse
     pairs = reference.current_pairs(x)
     v_ab = equations.pair_velocity(pairs, v)
-    force = total_lagrangian.stress_force(reference, total_lagrangian.first_piola_kirchhoff(sigma, F, F_inverse))
+    force = total_lagrangian.stress_force(reference, total_lagrangian.first_piola_kirchhoff(sigma, F_inverse, J))
     hourglass, hourglass_pair_force = total_lagrangian.hourglass_force(reference, F, pairs)
     dvdt = (force + hourglass) / p.m[:, None]
     viscous_power = 0.0

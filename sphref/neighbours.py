@@ -22,6 +22,7 @@ touches (``Pairs.rows``), so the equations are the same functions for a block an
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse
 from scipy.spatial import cKDTree
 
 from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel_and_derivative
@@ -35,25 +36,28 @@ threshold for giving freed memory back to the operating system (benchmarks/READM
 class PairScatter:
     """Segment sums over a fixed pair list: out[a] = sum of term_a over pairs (a, .) + term_b over (., a).
 
-    Two ``np.bincount`` calls per tensor component, one over the first and one over the second members
-    of the pairs (cheaper than one call over the two concatenated: benchmarks/README.md).
+    Two sparse incidence matrices, built once per pair list, one for the first and one for the second
+    members of the pairs; a sum is one sparse matrix-vector product per tensor component and member,
+    three times faster than ``np.bincount`` on a block of pairs (benchmarks/README.md).
     """
 
     def __init__(self, i, j, n_particles):
         self.n_particles = n_particles
-        self._first, self._second = i, j
+        pair = np.arange(len(i))
+        ones = np.ones(len(i))
+        shape = (n_particles, len(i))
+        self._first = scipy.sparse.csr_array((ones, (i, pair)), shape=shape)
+        self._second = scipy.sparse.csr_array((ones, (j, pair)), shape=shape)
 
     def __call__(self, term_a, term_b):
         """term_a, term_b: (..., P) pair terms; returns the (N, ...) per-particle sums."""
         components = term_a.shape[:-1]
-        n_components, n_pairs = int(np.prod(components, dtype=int)), term_a.shape[-1]
-        flat_a = term_a.reshape(n_components, n_pairs)
-        flat_b = term_b.reshape(n_components, n_pairs)
-        n = self.n_particles
-        sums = np.empty((n, n_components))
-        for k in range(n_components):
-            sums[:, k] = np.bincount(self._first, flat_a[k], minlength=n) + np.bincount(self._second, flat_b[k], minlength=n)
-        return sums.reshape((n,) + components)
+        n_pairs = term_a.shape[-1]
+        flat_a, flat_b = term_a.reshape(-1, n_pairs), term_b.reshape(-1, n_pairs)
+        sums = np.empty((self.n_particles, len(flat_a)))
+        for k in range(len(flat_a)):
+            sums[:, k] = self._first @ flat_a[k] + self._second @ flat_b[k]
+        return sums.reshape((self.n_particles,) + components)
 
 
 @dataclass
@@ -178,10 +182,9 @@ class NeighbourList:
         """Index pairs (i < j), each once, of the particles closer than ``radius``, (P, 2)."""
         return cKDTree(x).query_pairs(radius, output_type="ndarray")
 
-    def _separations(self, x, i, j):
-        """r_a - r_b of the pairs, (d, P)."""
-        x_t = np.ascontiguousarray(x.T)
-        return np.take(x_t, i, axis=1) - np.take(x_t, j, axis=1)
+    def _separations(self, x_by_component, i, j):
+        """r_a - r_b of the pairs, (d, P), from the positions as a (d, N) array."""
+        return np.take(x_by_component, i, axis=1) - np.take(x_by_component, j, axis=1)
 
     def _rebuild(self, x):
         ij = self._query(x, SUPPORT_RADIUS_IN_H * self.h + self.skin)
@@ -204,16 +207,18 @@ class NeighbourList:
         if self._needs_rebuild(x):
             self._rebuild(x)
         i, j = self._i, self._j
-        return Pairs.from_separations(self._separations(x, i, j), i, j, self._same_body, self._scatter, self.h)
+        x_ab = self._separations(np.ascontiguousarray(x.T), i, j)
+        return Pairs.from_separations(x_ab, i, j, self._same_body, self._scatter, self.h)
 
     def blocks(self, x):
         """The pair list at positions x (N, d) as blocks of at most :data:`BLOCK_PAIRS` pairs, each a
         :class:`Pairs` over the particles ``rows`` it joins; together they are :meth:`pairs`."""
         if self._needs_rebuild(x):
             self._rebuild(x)
+        x_by_component = np.ascontiguousarray(x.T)
         for b in self._blocks:
-            yield Pairs.from_separations(self._separations(x[b.rows], b.i, b.j), b.i, b.j, b.same_body, b.scatter,
-                                         self.h, b.rows)
+            x_ab = self._separations(x_by_component[:, b.rows], b.i, b.j)
+            yield Pairs.from_separations(x_ab, b.i, b.j, b.same_body, b.scatter, self.h, b.rows)
 
 
 @dataclass

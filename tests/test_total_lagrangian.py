@@ -65,7 +65,7 @@ def test_stress_forces_conserve_momentum_and_do_minus_the_stress_power(seed, amp
     sigma = rng.standard_normal((p.n, 3, 3)) * 1e8
     sigma = 0.5 * (sigma + sigma.transpose(0, 2, 1))
     F = ref.gradient(x)
-    P = total_lagrangian.first_piola_kirchhoff(sigma, F, np.linalg.inv(F))
+    P = total_lagrangian.first_piola_kirchhoff(sigma, *total_lagrangian.inverse_and_determinant(F))
     force = total_lagrangian.stress_force(ref, P)
     scale = np.abs(force).max()
     np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-12 * scale * p.n)
@@ -75,15 +75,23 @@ def test_stress_forces_conserve_momentum_and_do_minus_the_stress_power(seed, amp
     assert np.einsum("nk,nk->", force, v) == pytest.approx(-stress_power, rel=1e-9, abs=1e-9 * scale)
 
 
+@pytest.mark.parametrize("d", [2, 3])
+def test_the_closed_form_inverse_and_determinant_agree_with_numpy(d):
+    F = np.eye(d) + 0.4 * np.random.default_rng(d).standard_normal((50, d, d))
+    F_inverse, J = total_lagrangian.inverse_and_determinant(F)
+    np.testing.assert_allclose(F_inverse, np.linalg.inv(F), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(J, np.linalg.det(F), rtol=1e-12)
+
+
 def test_first_piola_kirchhoff_is_the_cauchy_stress_when_undeformed_and_rotates_with_the_body():
     sigma = np.zeros((1, 3, 3))
     sigma[0, :2, :2] = [[3.0, 1.0], [1.0, -2.0]]
-    np.testing.assert_allclose(total_lagrangian.first_piola_kirchhoff(sigma, np.eye(2)[None], np.eye(2)[None]), sigma[:, :2, :2])
+    np.testing.assert_allclose(total_lagrangian.first_piola_kirchhoff(sigma, np.eye(2)[None], np.ones(1)), sigma[:, :2, :2])
     R = np.array([[[0.0, -1.0], [1.0, 0.0]]])
     rotated = np.zeros((1, 3, 3))
     rotated[:, :2, :2] = R @ sigma[:, :2, :2] @ R.transpose(0, 2, 1)
     # P = sigma_rotated R^-T = R sigma: the reference-frame stress carried along by the rotation
-    np.testing.assert_allclose(total_lagrangian.first_piola_kirchhoff(rotated, R, np.linalg.inv(R)), R @ sigma[:, :2, :2], atol=1e-15)
+    np.testing.assert_allclose(total_lagrangian.first_piola_kirchhoff(rotated, *total_lagrangian.inverse_and_determinant(R)), R @ sigma[:, :2, :2], atol=1e-15)
 
 
 def test_an_unknown_formulation_is_refused():

@@ -69,8 +69,8 @@ class PeriodicColumnNeighbours(NeighbourList):
         wrapped[wrapped[:, 1] >= self.Ly, 1] = 0.0  # np.mod can round up to Ly itself
         return cKDTree(wrapped, boxsize=[0.0, self.Ly]).query_pairs(radius, output_type="ndarray")  # 0: not periodic in x
 
-    def _separations(self, x, i, j):
-        x_ab = super()._separations(x, i, j)
+    def _separations(self, x_by_component, i, j):
+        x_ab = super()._separations(x_by_component, i, j)
         x_ab[1] -= self.Ly * np.round(x_ab[1] / self.Ly)  # minimum image in y
         return x_ab
 

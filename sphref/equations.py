@@ -86,7 +86,7 @@ def velocity_gradient(pairs, m, v_ab, rho):
     (N, 3, 3) array, s^-1.
     """
     d = v_ab.shape[0]
-    v_ab_same_body = v_ab * pairs.same_body
+    v_ab_same_body = v_ab if pairs.same_body.all() else v_ab * pairs.same_body
     gradW = pairs.gradW_ab[None, :, :]
     summed = pairs.sum_over_pairs(
         (m[pairs.j] * v_ab_same_body)[:, None, :] * gradW, (m[pairs.i] * v_ab_same_body)[:, None, :] * gradW
@@ -120,14 +120,7 @@ def deviatoric_stress_rate(S, eps_dot, Omega, G):
     """
     trace = np.einsum("nkk->n", eps_dot)
     deviatoric_rate = eps_dot - (trace / 3.0)[:, None, None] * np.eye(3)
-    # S Omega^T + Omega S, contracted with the particle index last: NumPy's batched 3x3 products are
-    # several times slower on (N, 3, 3) than on (3, 3, N) (benchmarks/README.md).
-    S_by_component = np.ascontiguousarray(S.transpose(1, 2, 0))
-    Omega_by_component = np.ascontiguousarray(Omega.transpose(1, 2, 0))
-    rotation = np.einsum("ikn,jkn->ijn", S_by_component, Omega_by_component) + np.einsum(
-        "ikn,kjn->ijn", Omega_by_component, S_by_component
-    )
-    return 2.0 * G[:, None, None] * deviatoric_rate + rotation.transpose(2, 0, 1)
+    return 2.0 * G[:, None, None] * deviatoric_rate + S @ Omega.transpose(0, 2, 1) + Omega @ S
 
 
 def artificial_viscosity(pairs, v_ab, rho, c0, h, alpha, beta):

@@ -21,6 +21,8 @@ touches (``Pairs.rows``), so the equations are the same functions for a block an
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 import scipy.sparse
 from scipy.spatial import cKDTree
@@ -43,21 +45,41 @@ class PairScatter:
 
     def __init__(self, i, j, n_particles):
         self.n_particles = n_particles
-        pair = np.arange(len(i))
-        ones = np.ones(len(i))
-        shape = (n_particles, len(i))
-        self._first = scipy.sparse.csr_array((ones, (i, pair)), shape=shape)
-        self._second = scipy.sparse.csr_array((ones, (j, pair)), shape=shape)
+        self._first, self._second = _incidence(i, n_particles), _incidence(j, n_particles)
 
     def __call__(self, term_a, term_b):
         """term_a, term_b: (..., P) pair terms; returns the (N, ...) per-particle sums."""
         components = term_a.shape[:-1]
-        n_pairs = term_a.shape[-1]
-        flat_a, flat_b = term_a.reshape(-1, n_pairs), term_b.reshape(-1, n_pairs)
-        sums = np.empty((self.n_particles, len(flat_a)))
+        n_components, n_pairs = math.prod(components), term_a.shape[-1]
+        flat_a, flat_b = term_a.reshape(n_components, n_pairs), term_b.reshape(n_components, n_pairs)
+        sums = np.empty((self.n_particles, n_components))
         for k in range(len(flat_a)):
             sums[:, k] = self._first @ flat_a[k] + self._second @ flat_b[k]
         return sums.reshape((self.n_particles,) + components)
+
+
+def _incidence(members, n_particles):
+    """The (N, P) sparse matrix with a one at (members[p], p): its product with a pair term sums it per particle.
+
+    Built directly in compressed-row form, with 32-bit indices and a data array of ones shared by all
+    such matrices, so that it takes 4 bytes per pair."""
+    pairs_by_particle = np.argsort(members, kind="stable").astype(np.int32)
+    row_starts = np.zeros(n_particles + 1, dtype=np.int32)
+    np.cumsum(np.bincount(members, minlength=n_particles), out=row_starts[1:])
+    return scipy.sparse.csr_array((_ones(len(members)), pairs_by_particle, row_starts), shape=(n_particles, len(members)),
+                                  copy=False)
+
+
+_shared_ones = np.ones(0)
+
+
+def _ones(n):
+    """A read-only array of n ones, a view of one array shared by every incidence matrix."""
+    global _shared_ones
+    if len(_shared_ones) < n:
+        _shared_ones = np.ones(max(n, BLOCK_PAIRS))
+        _shared_ones.flags.writeable = False
+    return _shared_ones[:n]
 
 
 @dataclass
@@ -194,11 +216,10 @@ class NeighbourList:
         # the few blocks holding them are the only ones whose particles are far apart
         same_body = self.body[ij[:, 0]] == self.body[ij[:, 1]]
         order = np.lexsort((ij[:, 1], ij[:, 0], ~same_body))
-        self._i, self._j = np.ascontiguousarray(ij[order, 0]), np.ascontiguousarray(ij[order, 1])
-        self._same_body = same_body[order]
-        self._scatter = PairScatter(self._i, self._j, len(x))
-        self._blocks = [_PairBlock.of(self._i[k:k + BLOCK_PAIRS], self._j[k:k + BLOCK_PAIRS],
-                                      self._same_body[k:k + BLOCK_PAIRS]) for k in range(0, len(self._i), BLOCK_PAIRS)]
+        i, j, same_body = ij[order, 0], ij[order, 1], same_body[order]
+        self._blocks = [_PairBlock.of(i[k:k + BLOCK_PAIRS], j[k:k + BLOCK_PAIRS], same_body[k:k + BLOCK_PAIRS])
+                        for k in range(0, len(i), BLOCK_PAIRS)]
+        self._whole_list = None  # built from the blocks when :meth:`pairs` is first asked for
         self._reference = x.copy()
         self.builds += 1
 
@@ -206,9 +227,14 @@ class NeighbourList:
         """The whole pair list at positions x (N, d), with its geometry."""
         if self._needs_rebuild(x):
             self._rebuild(x)
-        i, j = self._i, self._j
+        if self._whole_list is None:
+            i = np.concatenate([b.i + b.rows.start for b in self._blocks] or [np.zeros(0, dtype=int)])
+            j = np.concatenate([b.j + b.rows.start for b in self._blocks] or [np.zeros(0, dtype=int)])
+            same_body = np.concatenate([b.same_body for b in self._blocks] or [np.zeros(0, dtype=bool)])
+            self._whole_list = (i, j, same_body, PairScatter(i, j, len(x)))
+        i, j, same_body, scatter = self._whole_list
         x_ab = self._separations(np.ascontiguousarray(x.T), i, j)
-        return Pairs.from_separations(x_ab, i, j, self._same_body, self._scatter, self.h)
+        return Pairs.from_separations(x_ab, i, j, same_body, scatter, self.h)
 
     def blocks(self, x):
         """The pair list at positions x (N, d) as blocks of at most :data:`BLOCK_PAIRS` pairs, each a

@@ -46,7 +46,7 @@ MUTANTS = (
            "equations.rotation_rate(L)", "equations.rotation_rate(equations.strain_rate(L))",
            "the spin of Eq. (9) taken from the symmetrised velocity gradient, so it is zero"),
     Mutant("jaumann-opposite-sign", "equations.py",
-           "deviatoric_rate + rotation.transpose(2, 0, 1)", "deviatoric_rate - rotation.transpose(2, 0, 1)",
+           "deviatoric_rate + S @ Omega.transpose(0, 2, 1) + Omega @ S", "deviatoric_rate - S @ Omega.transpose(0, 2, 1) - Omega @ S",
            "the Jaumann rotation term of Eq. (7) with the opposite sign"),
     Mutant("von-mises-without-szz", "plasticity.py",
            'np.sqrt(1.5 * np.einsum("nij,nij->n", S, S))',

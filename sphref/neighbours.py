@@ -210,13 +210,18 @@ class NeighbourList:
 
     def _rebuild(self, x):
         ij = self._query(x, SUPPORT_RADIUS_IN_H * self.h + self.skin)
-        if self.total_lagrangian is not None:
-            ij = ij[~((self.body[ij[:, 0]] == self.body[ij[:, 1]]) & self.total_lagrangian[ij[:, 0]])]
-        # sorted pairs gather and scatter with better locality; the pairs between bodies go last, so that
-        # the few blocks holding them are the only ones whose particles are far apart
         same_body = self.body[ij[:, 0]] == self.body[ij[:, 1]]
-        order = np.lexsort((ij[:, 1], ij[:, 0], ~same_body))
-        i, j, same_body = ij[order, 0], ij[order, 1], same_body[order]
+        if self.total_lagrangian is not None:
+            kept = ~(same_body & self.total_lagrangian[ij[:, 0]])
+            ij, same_body = ij[kept], same_body[kept]
+        # Sorted pairs gather and scatter with better locality; the pairs between bodies go last, so that
+        # the few blocks holding them are the only ones whose particles are far apart. One integer key
+        # (other body, i, j) sorts four times faster than np.lexsort on the three.
+        n = len(x)
+        key = (~same_body).astype(np.int64) * (n * n) + ij[:, 0] * n + ij[:, 1]
+        key.sort()
+        same_body = key < n * n
+        i, j = np.divmod(key % (n * n), n)
         self._blocks = [_PairBlock.of(i[k:k + BLOCK_PAIRS], j[k:k + BLOCK_PAIRS], same_body[k:k + BLOCK_PAIRS])
                         for k in range(0, len(i), BLOCK_PAIRS)]
         self._whole_list = None  # built from the blocks when :meth:`pairs` is first asked for

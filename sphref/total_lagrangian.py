@@ -64,6 +64,10 @@ class ReferenceConfiguration:
     W0_ab : (P,) reference kernel values W(|X_ab|).
     grad_i, grad_j : (d, P) corrected reference gradients grad~W_ij (of i) and grad~W_ji (of j).
     V0 : (N,) reference volumes m / rho_0.
+    V0_grad_i, V0_grad_j : (d, P) V0_j grad~W_ij and V0_i grad~W_ji, the terms of the sums over b of
+        :meth:`gradient`.
+    V0_V0 : (P,) V0_i V0_j, the volume factor of the pair forces.
+    hourglass_stiffness : (P,) the factor of (delta_a + delta_b) in :func:`hourglass_force`.
     members : (N,) bool, the particles of total-Lagrangian bodies.
     X : (N, d) the positions the reference configuration was built at (meaningful on members only).
     """
@@ -75,6 +79,10 @@ class ReferenceConfiguration:
     grad_i: np.ndarray
     grad_j: np.ndarray
     V0: np.ndarray
+    V0_grad_i: np.ndarray
+    V0_grad_j: np.ndarray
+    V0_V0: np.ndarray
+    hourglass_stiffness: np.ndarray
     members: np.ndarray
     scatter: PairScatter
     h: float
@@ -111,7 +119,10 @@ class ReferenceConfiguration:
         M_inverse_T = np.linalg.inv(M).transpose(0, 2, 1)
         grad_i = _apply(equations.per_pair(M_inverse_T, i), grad)
         grad_j = -_apply(equations.per_pair(M_inverse_T, j), grad)
-        return cls(i=i, j=j, X_ab=X_ab, W0_ab=W0, grad_i=grad_i, grad_j=grad_j, V0=V0, members=members,
+        E = 0.5 * (youngs_modulus[i] + youngs_modulus[j])
+        hourglass_stiffness = 0.5 * hourglass_coefficient * V0[i] * V0[j] * W0 / r**2 * E
+        return cls(i=i, j=j, X_ab=X_ab, W0_ab=W0, grad_i=grad_i, grad_j=grad_j, V0=V0, V0_grad_i=V0[j] * grad_i,
+                   V0_grad_j=V0[i] * grad_j, V0_V0=V0[i] * V0[j], hourglass_stiffness=hourglass_stiffness, members=members,
                    scatter=scatter, h=p.h, hourglass_coefficient=hourglass_coefficient, youngs_modulus=youngs_modulus,
                    X=p.x.copy())
 
@@ -121,7 +132,7 @@ class ReferenceConfiguration:
         Returns (N, d, d); the identity for particles outside the total-Lagrangian bodies.
         """
         f_ab = equations.per_pair(field, self.i) - equations.per_pair(field, self.j)
-        result = self.scatter(self.V0[self.j] * _outer(-f_ab, self.grad_i), self.V0[self.i] * _outer(f_ab, self.grad_j))
+        result = self.scatter(_outer(-f_ab, self.V0_grad_i), _outer(f_ab, self.V0_grad_j))
         result[~self.members] = np.eye(field.shape[1])
         return result
 
@@ -163,7 +174,7 @@ def first_piola_kirchhoff(sigma, F_inverse, J):
 def stress_force(reference, P):
     """m_a dv_a/dt from the stress: sum_b V0_a V0_b (P_a grad~W_ab - P_b grad~W_ba), (N, d)."""
     ref = reference
-    pair_force = ref.V0[ref.i] * ref.V0[ref.j] * (
+    pair_force = ref.V0_V0 * (
         _apply(equations.per_pair(P, ref.i), ref.grad_i) - _apply(equations.per_pair(P, ref.j), ref.grad_j))
     return ref.scatter(pair_force, -pair_force)
 
@@ -178,15 +189,13 @@ def hourglass_force(reference, F, pairs):
     .. math:: \\mathbf{f}_a = \\frac{\\alpha}{2} \\frac{V^0_a V^0_b W^0_{ab}}{|X_{ab}|^2}\\,
               \\frac{E_a + E_b}{2} (\\delta_a + \\delta_b) \\frac{\\mathbf{x}_{ab}}{|\\mathbf{x}_{ab}|}
 
-    and -f_a on b. It vanishes for every affine motion, where F X_ab = x_ab exactly.
+    and -f_a on b; everything before (delta_a + delta_b) is the reference configuration's
+    ``hourglass_stiffness``. It vanishes for every affine motion, where F X_ab = x_ab exactly.
     Returns (N, d) and the (d, P) pair force on the first members.
     """
     ref = reference
     direction = pairs.x_ab / pairs.r_ab
     delta_i = np.einsum("kp,kp->p", _apply(equations.per_pair(F, ref.i), ref.X_ab) - pairs.x_ab, direction)
     delta_j = np.einsum("kp,kp->p", _apply(equations.per_pair(F, ref.j), ref.X_ab) - pairs.x_ab, direction)
-    X2 = np.einsum("kp,kp->p", ref.X_ab, ref.X_ab)
-    E = 0.5 * (ref.youngs_modulus[ref.i] + ref.youngs_modulus[ref.j])
-    magnitude = 0.5 * ref.hourglass_coefficient * ref.V0[ref.i] * ref.V0[ref.j] * ref.W0_ab / X2 * E * (delta_i + delta_j)
-    pair_force = magnitude * direction
+    pair_force = ref.hourglass_stiffness * (delta_i + delta_j) * direction
     return ref.scatter(pair_force, -pair_force), pair_force

@@ -92,7 +92,7 @@ MUTANTS = (
            "eta = h * np.minimum(approach, 0.0)", "eta = 2.0 * h * np.minimum(approach, 0.0)",
            "the smoothing length h taken as the support 2h in the viscosity's eta_ab"),
     Mutant("hourglass-sign-flipped", "total_lagrangian.py",
-           "pair_force = magnitude * direction", "pair_force = -magnitude * direction",
+           "pair_force = ref.hourglass_stiffness * (delta_i + delta_j) * direction", "pair_force = -ref.hourglass_stiffness * (delta_i + delta_j) * direction",
            "the hourglass control of total-Lagrangian bodies pushing with the displacement error, not against it"),
     Mutant("deviator-trace-over-2", "equations.py",
            "deviatoric_rate = eps_dot - (trace / 3.0)", "deviatoric_rate = eps_dot - (trace / 2.0)",

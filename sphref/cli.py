@@ -31,7 +31,7 @@ EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
 
 
-def _print_summary(summary, out_dir):
+def _print_summary(summary, out_dir, dimension=2):
     print(f"scene {summary['scene']}: {summary['n_particles']} particles, {summary['n_steps']} steps to "
           f"t = {summary['time'] * 1e3:.2f} ms in {summary['wall_time_s']:.1f} s "
           f"({summary['us_per_particle_step']:.2f} us per particle-step)")
@@ -46,7 +46,8 @@ def _print_summary(summary, out_dir):
     print(f"  maximum plastic strain      {strains}")
     energy = summary["energy"]
     if energy["residual_fraction"] is None:  # nothing moved or was stressed at the start
-        print(f"  energy residual             {energy['residual']:+.3g} J/m (the initial energy is zero)")
+        unit = "J/m" if dimension == 2 else "J"  # plane strain: per metre of depth
+        print(f"  energy residual             {energy['residual']:+.3g} {unit} (the initial energy is zero)")
     else:
         print(f"  energy residual             {100 * energy['residual_fraction']:+.2f} % of the initial energy "
               f"(viscous work {100 * energy['viscous_work'] / energy['initial']:.1f} %, "
@@ -155,7 +156,7 @@ def command_run(args):
         say(f"interrupted by {summary['interrupted_by']} at t = {summary['time'] * 1e3:.3f} ms; "
             f"files written up to then are in {out_dir}/")
         return 128 + signal.Signals[summary["interrupted_by"]].value
-    _print_summary(summary, out_dir)
+    _print_summary(summary, out_dir, scene.simulation.dimension)
     if write_vtk:
         print(f"  wrote {out_dir}/vtk/: one .vtu file per snapshot and {vtk.COLLECTION_NAME} (open it in ParaView)")
     return 0
@@ -165,8 +166,9 @@ def command_scenes(args):
     if args.show:  # only the TOML, so that `sphref scenes --show NAME > my.toml` is a runnable scene
         print(builtin_scene_text(args.show), end="")
         return 0
+    width = max(len(name) for name in BUILTIN_SCENES)
     for name in BUILTIN_SCENES:
-        print(f"{name:20s} {load_scene(name).description}")
+        print(f"{name:{width}s} {load_scene(name).description}")
     print("\nShow one in full with `sphref scenes --show NAME > my.toml`; edit it and `sphref run my.toml`.")
     return 0
 

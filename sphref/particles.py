@@ -7,9 +7,10 @@ mass of a particle is rho_0 dx^d (per unit depth in plane strain).
 
 A body's ends can be held in two ways. The paper's (Sec. 3) fixes its outermost particle rows
 (``fixed_rows``). A clamp region (``clamped_sides``) instead continues the lattice beyond the named
-faces by the clamp depth (at least the kernel support 2h) and holds those particles at zero
-velocity, so the body's free span is its size at every resolution and the free particles beside the
-clamp see a full kernel support. Clamp particles evolve density and stress by the same equations as
+faces (left and right close x, bottom and top y, and in 3-D back and front z; sphref.scene.SIDE_AXIS)
+by the clamp depth (at least the kernel support 2h) and holds those particles at zero velocity, so
+the body's free span is its size at every resolution and the free particles beside the clamp see a
+full kernel support. Clamp particles evolve density and stress by the same equations as
 the rest (so the stress is continuous into the grip) but never yield: they are the rigid grip.
 """
 
@@ -19,7 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from sphref.kernel import SUPPORT_RADIUS_IN_H
-from sphref.scene import SceneError
+from sphref.scene import SIDE_AXIS, SceneError
 
 
 @dataclass
@@ -73,10 +74,6 @@ def _rotation(angle_degrees, d):
     return R
 
 
-_SIDE_AXIS = {"left": (0, -1), "right": (0, 1), "bottom": (1, -1), "top": (1, 1)}
-"""Each side of a body: the lattice axis it closes and whether it is the low (-1) or high (+1) end."""
-
-
 def _lattice(size, dx, clamp_rows=None):
     """Cell-centre lattice of a box of edge lengths ``size`` centred at the origin, and its integer indices.
 
@@ -88,7 +85,7 @@ def _lattice(size, dx, clamp_rows=None):
     counts = [max(1, int(round(edge / dx))) for edge in size]
     ranges = [np.arange(c) for c in counts]
     for side, rows in (clamp_rows or {}).items():
-        axis, end = _SIDE_AXIS[side]
+        axis, end = SIDE_AXIS[side]
         extra = np.arange(-rows, 0) if end < 0 else np.arange(counts[axis], counts[axis] + rows)
         ranges[axis] = np.union1d(ranges[axis], extra)
     index = np.stack(np.meshgrid(*ranges, indexing="ij"), axis=-1).reshape(-1, len(size))
@@ -121,7 +118,7 @@ def _fixed_rows_mask(index, counts, sides):
     """The outermost rows of the body on ``sides`` (the paper's clamp, Sec. 3)."""
     mask = np.zeros(len(index), dtype=bool)
     for side in sides:
-        axis, end = _SIDE_AXIS[side]
+        axis, end = SIDE_AXIS[side]
         mask |= index[:, axis] == (0 if end < 0 else counts[axis] - 1)
     return mask
 

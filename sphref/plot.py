@@ -1,6 +1,7 @@
 """Figures of a run: bodies shaded by plastic strain (like Cleary 2009 Figs. 2-3) and strain histories (Fig. 5)."""
 
 import re
+import textwrap
 
 import matplotlib
 
@@ -86,14 +87,44 @@ def particle_cells(x, body, dx):
     return cells
 
 
+def mid_plane_slice(x_reference, body, dx):
+    """The particles a 3-D figure draws: of each body, the layer of particles nearest the mid-plane of
+    the scene, z_mid = (min z + max z) / 2 of ``x_reference`` (N, 3), and within dx/2 of that layer.
+
+    Chosen from ``x_reference`` (a run's initial positions, whose layers are exact lattice planes), so
+    that every frame draws the same particles. A body whose nearest layer is more than dx from z_mid
+    does not cross the mid-plane and is left out. Returns the (N,) mask and z_mid.
+
+    A projection along z through every layer would be hard to read: a plate deflects less towards its
+    edges than at its middle, so its layers would be drawn over one another as a smeared bulge, and
+    the colour of each spot would be that of whichever layer is drawn last.
+    """
+    z = x_reference[:, 2]
+    z_mid = 0.5 * (z.min() + z.max())
+    mask = np.zeros(len(z), dtype=bool)
+    for number in np.unique(body):
+        members = body == number
+        layer = z[members][np.argmin(np.abs(z[members] - z_mid))]
+        if abs(layer - z_mid) <= dx * (1 + 1e-9):
+            mask |= members & (np.abs(z - layer) < 0.5 * dx)
+    return mask, float(z_mid)
+
+
+def _slice_frames(frames, reference_x, dx):
+    """2-D frames of the mid-plane slice of 3-D ``frames`` (:func:`mid_plane_slice` of ``reference_x``),
+    and a line that says what is drawn; 2-D frames are returned as they are, with no line."""
+    if frames[0]["x"].shape[1] == 2:
+        return frames, ""
+    mask, z_mid = mid_plane_slice(reference_x, frames[0]["body"], dx)
+    sliced = [dict(f, x=f["x"][mask, :2], body=f["body"][mask], eps_p=f["eps_p"][mask]) for f in frames]
+    return sliced, (f"3-D scene, slice z = {z_mid + 0.0:.3g} m: each body's particle layer nearest this mid-plane "
+                    f"({int(mask.sum())} of {len(mask)} particles drawn)")
+
+
 def _particle_patches(x, body, dx, values, norm, ax):
-    """Draw the particles shaded by ``values``: in 2-D their :func:`particle_cells`; in 3-D, seen along
-    z through every layer, squares of side dx."""
-    if x.shape[1] == 2:
-        shapes = particle_cells(x, body, dx)
-    else:
-        corners = 0.5 * dx * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
-        shapes = [centre + corners for centre in x[:, :2]]
+    """Draw the particles of a 2-D snapshot (a 3-D one's :func:`mid_plane_slice`) shaded by ``values``:
+    their :func:`particle_cells`."""
+    shapes = particle_cells(x, body, dx)
     # without antialiasing, cells that share an edge leave no hairline seam between them
     collection = PolyCollection(shapes, cmap=STRAIN_COLOURMAP, norm=norm, linewidths=0, antialiaseds=False)
     collection.set_array(values)
@@ -101,8 +132,9 @@ def _particle_patches(x, body, dx, values, norm, ax):
     return collection
 
 
-def _draw_strain_panels(panels, dx, path, figsize, title, sharey=False):
-    """One panel per (x, body, eps_p, (xlim, ylim), label), all on one plastic-strain colour scale."""
+def _draw_strain_panels(panels, dx, path, figsize, title, sharey=False, note=""):
+    """One panel per (x, body, eps_p, (xlim, ylim), label), all on one plastic-strain colour scale;
+    ``note`` (what a 3-D figure draws) goes under the title, wrapped to the figure's width."""
     strain_max = max(float(np.max(strain, initial=0.0)) for _, _, strain, _, _ in panels)
     norm = matplotlib.colors.Normalize(vmin=0.0, vmax=strain_max if strain_max > 0 else 1.0)
     fig, axes = plt.subplots(1, len(panels), figsize=figsize, sharey=sharey, constrained_layout=True)
@@ -116,6 +148,8 @@ def _draw_strain_panels(panels, dx, path, figsize, title, sharey=False):
         ax.set_xlabel("x (m)")
     axes[0].set_ylabel("y (m)")
     fig.colorbar(collection, ax=axes, label="plastic strain $\\varepsilon^p$", shrink=0.8)
+    if note:  # about 12 characters of 10-point text per inch
+        title = "\n".join([*([title] if title else []), textwrap.fill(note, width=max(30, int(12 * figsize[0])))])
     if title:
         fig.suptitle(title, fontsize=10)
     io.save_figure(fig, path)
@@ -126,10 +160,11 @@ def plot_snapshots(snapshots, dx, path, title="", n_frames=6, focus=None):
     """Bodies at ``n_frames`` instants, shaded by cumulative plastic strain, one shared colour bar.
 
     ``snapshots`` is a list of dicts as returned by :func:`sphref.io.read_snapshot`. ``focus`` names a
-    body whose extent over the frames sets the view (others may leave it); default: everything.
+    body whose extent over the frames sets the view (others may leave it); default: everything. In 3-D
+    the frames show the mid-plane slice (:func:`mid_plane_slice`) of the first snapshot's particles.
     """
     picks = np.unique(np.linspace(0, len(snapshots) - 1, min(n_frames, len(snapshots))).round().astype(int))
-    frames = [snapshots[k] for k in picks]
+    frames, slice_note = _slice_frames([snapshots[k] for k in picks], snapshots[0]["x"], dx)
     if focus is None:
         all_x = np.concatenate([f["x"] for f in frames])
     else:
@@ -140,7 +175,7 @@ def plot_snapshots(snapshots, dx, path, title="", n_frames=6, focus=None):
     panels = [(f["x"], f["body"], f["eps_p"], limits, f"t = {float(f['time']) * 1e3:.3g} ms") for f in frames]
     aspect = (hi[1] - lo[1]) / (hi[0] - lo[0])
     figsize = (2.2 * len(frames) + 1.2, min(2.2 * aspect, 7) + 0.8)
-    _draw_strain_panels(panels, dx, path, figsize, title, sharey=True)
+    _draw_strain_panels(panels, dx, path, figsize, title, sharey=True, note=slice_note)
 
 
 def plot_plastic_strain_history(history, body_names, path, title=""):
@@ -228,10 +263,12 @@ def plot_sweep_strain_histories(rows, histories, body, param, path, title=""):
 def plot_final_shapes(snapshots, labels, dx, path, body=None, title=""):
     """Final shapes side by side, shaded by plastic strain on one colour scale (like Figs. 4, 7, 9, 12).
 
-    ``body`` restricts each panel to one body (by name); each panel is centred on what it shows.
+    ``body`` restricts each panel to one body (by name); each panel is centred on what it shows. In 3-D
+    each panel is the mid-plane slice (:func:`mid_plane_slice`) of its snapshot's own positions.
     """
-    shapes = []
+    shapes, slice_note = [], ""
     for snapshot in snapshots:
+        (snapshot,), slice_note = _slice_frames([snapshot], snapshot["x"], dx)  # 3-D: about the final positions
         names = [str(n) for n in snapshot["body_names"]]
         mask = np.ones(len(snapshot["x"]), bool) if body is None else snapshot["body"] == names.index(body)
         shapes.append((snapshot["x"][mask], snapshot["body"][mask], snapshot["eps_p"][mask]))
@@ -241,4 +278,4 @@ def plot_final_shapes(snapshots, labels, dx, path, body=None, title=""):
         centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
         limits = ((centre[0] - half_span, centre[0] + half_span), (centre[1] - half_span, centre[1] + half_span))
         panels.append((x, body_of, strain, limits, label))
-    _draw_strain_panels(panels, dx, path, (2.6 * len(panels) + 1.2, 3.4), title)
+    _draw_strain_panels(panels, dx, path, (2.6 * len(panels) + 1.2, 3.4), title, note=slice_note)

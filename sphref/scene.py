@@ -32,7 +32,8 @@ The format, with every key optional except where marked::
     angle = 0.0                # degrees, anticlockwise about z
     velocity = [0.0, 0.0]      # m/s
     spin = 0.0                 # rad/s about z through the centre
-    clamped_sides = ["bottom", "top"]  # clamp regions added beyond these faces
+    clamped_sides = ["bottom", "top"]  # clamp regions added beyond these faces: left, right (x), bottom,
+                                       # top (y), and in 3-D back, front (z)
     clamp_depth = 0.025        # their depth (m); omit for one kernel support, 2h
     fixed_rows = []            # the paper's clamp: these outermost rows of the body held fixed
     formulation = "updated-lagrangian"  # or "total-lagrangian" (sphref/total_lagrangian.py)
@@ -68,7 +69,10 @@ class SceneError(ValueError):
     """A scene that cannot be run: unknown key, wrong type, impossible value, overlapping bodies."""
 
 
-FIXED_ROW_SIDES = ("bottom", "top", "left", "right")
+FIXED_ROW_SIDES = ("bottom", "top", "left", "right", "back", "front")
+SIDE_AXIS = {"left": (0, -1), "right": (0, 1), "bottom": (1, -1), "top": (1, 1), "back": (2, -1), "front": (2, 1)}
+"""Each side of a box: the lattice axis it closes (x, y, z) and whether it is the low (-1) or high (+1) end.
+"back" and "front" close the z axis (z points out of the x-y plane towards the viewer), so they exist in 3-D only."""
 SHAPES = ("box", "annulus")
 BOX_ONLY_KEYS = ("size", "fixed_rows", "clamped_sides", "clamp_depth")
 ANNULUS_ONLY_KEYS = ("outer_radius", "inner_radius")
@@ -353,10 +357,15 @@ def _validate_box(prefix, body, sim):
         _positive(edge, f"{prefix}.size[{n}]")
         if edge < sim.resolution * (1 - 1e-9):
             raise SceneError(f"{prefix}.size[{n}] = {edge} is smaller than the resolution {sim.resolution}")
+    sides = [side for side in FIXED_ROW_SIDES if SIDE_AXIS[side][0] < sim.dimension]  # no back or front in 2-D
     for key in ("fixed_rows", "clamped_sides"):
         for side in getattr(body, key):
             if side not in FIXED_ROW_SIDES:
-                raise SceneError(f"{prefix}.{key} entry '{side}' is not one of {', '.join(FIXED_ROW_SIDES)}")
+                raise SceneError(f"{prefix}.{key} entry '{side}' is not one of {', '.join(sides)}")
+            if side not in sides:
+                raise SceneError(f"{prefix}.{key} entry '{side}' is a face normal to z, which a 2-D body does "
+                                 f"not have (simulation.dimension = {sim.dimension}): its sides are "
+                                 f"{', '.join(sides)}")
         if len(set(getattr(body, key))) != len(getattr(body, key)):
             raise SceneError(f"{prefix}.{key} names a side twice: {getattr(body, key)}")
     if body.clamp_depth is not None:
@@ -375,7 +384,7 @@ def _estimated_particles(body, sim):
     depth = body.clamp_depth if body.clamp_depth is not None else 2.0 * sim.h_over_dx * dx
     counts = [max(1.0, edge / dx) for edge in body.size]
     for side in body.clamped_sides:
-        counts[1 if side in ("bottom", "top") else 0] += math.ceil(depth / dx)
+        counts[SIDE_AXIS[side][0]] += math.ceil(depth / dx)
     return math.prod(counts)
 
 
@@ -458,7 +467,7 @@ def apply_overrides(raw, assignments):
     return raw
 
 
-BUILTIN_SCENES = ("plastic-projectile", "plastic-wall", "rings")
+BUILTIN_SCENES = ("plastic-projectile", "plastic-projectile-3d", "plastic-wall", "rings")
 
 
 def builtin_scene_text(name):

@@ -52,7 +52,7 @@ def test_scenes_lists_every_builtin_scene(in_tmp):
     done = sphref_process("scenes", cwd=in_tmp)
     assert done.returncode == 0, done.stderr
     names = [line.split()[0] for line in done.stdout.splitlines() if line.strip() and not line.startswith("Show")]
-    assert names == ["plastic-projectile", "plastic-wall", "rings"]
+    assert names == ["plastic-projectile", "plastic-projectile-3d", "plastic-wall", "rings"]
 
 
 def test_scenes_show_prints_only_the_scene_toml_which_runs_as_it_is(in_tmp):
@@ -77,7 +77,7 @@ def test_a_closed_pipe_ends_quietly(in_tmp):
 def test_scenes_listing_describes_each_scene(in_tmp, capsys):
     assert cli.main(["scenes"]) == 0
     lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("plastic-")]
-    assert len(lines) == 2
+    assert len(lines) == 3
     for line in lines:
         description = line.split(maxsplit=1)[1]
         assert "projectile" in description and "wall" in description, line

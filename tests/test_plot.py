@@ -114,9 +114,56 @@ def test_figures_draw_the_cells(tmp_path, monkeypatch):
     assert (tmp_path / "frames.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_a_3d_body_is_drawn_as_squares_seen_along_z(tmp_path):
-    x = lattice((3, 3, 2), DX)
-    snapshot = {"x": x, "body": one_body(x), "eps_p": np.zeros(len(x)), "time": np.array(0.0),
-                "body_names": np.array(["cube"])}
-    plot.plot_snapshots([snapshot], DX, tmp_path / "frames.png")
+def test_a_3d_figure_draws_each_body_s_layer_nearest_the_mid_plane():
+    # z from -1.5 dx to 1.5 dx: the mid-plane is z = 0. The plate's layers sit at +-0.5 dx and +-1.5 dx
+    # (it has no layer at 0), the block's at 0 and +-dx: each body is drawn by one whole layer.
+    plate = lattice((2, 6, 4), DX)
+    block = lattice((3, 2, 3), DX) + np.array([3 * DX, 0.0, 0.0])
+    x = np.vstack([plate, block])
+    body = np.repeat([0, 1], [len(plate), len(block)])
+    mask, z_mid = plot.mid_plane_slice(x, body, DX)
+    assert z_mid == pytest.approx(0.0, abs=1e-15)
+    assert mask[body == 0].sum() == 2 * 6 and np.allclose(x[mask & (body == 0), 2], -0.5 * DX)
+    assert mask[body == 1].sum() == 3 * 2 and np.allclose(x[mask & (body == 1), 2], 0.0)
+
+
+def test_a_body_that_does_not_cross_the_mid_plane_is_left_out():
+    column = lattice((2, 2, 5), DX)  # z from -2 dx to 2 dx
+    aside = lattice((2, 2, 1), DX) + np.array([5 * DX, 0.0, 2 * DX])  # one layer, 2 dx from the mid-plane
+    x = np.vstack([column, aside])
+    body = np.repeat([0, 1], [len(column), len(aside)])
+    mask, _ = plot.mid_plane_slice(x, body, DX)
+    assert mask[body == 0].sum() == 4 and not mask[body == 1].any()
+
+
+def test_a_3d_run_s_frames_draw_the_same_slice_in_every_frame(tmp_path, monkeypatch):
+    x0 = lattice((8, 5, 3), DX)
+    later = x0 * np.array([0.6, 1 / 0.6, 1.0])  # flattened as in the 2-D test
+    later[:, 2] += 0.4 * DX * np.sin(np.arange(len(x0)))  # and moved in z by up to 0.4 dx: layers no longer flat
+    snapshots = [{"x": x, "body": one_body(x), "eps_p": np.linspace(0, 1, len(x)), "time": np.array(t),
+                  "body_names": np.array(["block"])} for x, t in ((x0, 0.0), (later, 1e-3))]
+    drawn, titles = [], []
+    draw, save = plot._particle_patches, plot.io.save_figure
+
+    def recording_draw(*args):
+        collection = draw(*args)
+        drawn.append([path.vertices for path in collection.get_paths()])
+        return collection
+
+    def recording_save(fig, path):
+        titles.append(fig._suptitle.get_text())
+        save(fig, path)
+
+    monkeypatch.setattr(plot, "_particle_patches", recording_draw)
+    monkeypatch.setattr(plot.io, "save_figure", recording_save)
+    plot.plot_snapshots(snapshots, DX, tmp_path / "frames.png", title="scene")
+    middle = np.isclose(x0[:, 2], 0.0)  # the particles of the middle layer at t = 0, in both frames
+    assert len(drawn) == 2
+    for vertices, x in zip(drawn, (x0, later)):
+        cells = plot.particle_cells(x[middle, :2], one_body(x[middle]), DX)
+        assert len(vertices) == len(cells) == 8 * 5
+        for drawn_cell, cell in zip(vertices, cells):
+            np.testing.assert_allclose(drawn_cell[: len(cell)], cell)
+    title = " ".join(titles[0].split())  # the note under the title is wrapped to the figure's width
+    assert title.startswith("scene 3-D scene, slice z = 0 m") and "(40 of 120 particles drawn)" in title
     assert (tmp_path / "frames.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -130,8 +130,9 @@ def test_a_few_steps_in_contact_stay_finite_and_the_clamps_hold(clamps, n_held):
     p.v[wall & ~held] = [-5.0, 0.0, 0.0]
     x0 = p.x.copy()
     for _ in range(8):
-        record = step()
-    assert held.sum() == n_held and not record.rates.pairs.same_body.all()  # clamped, and in contact
+        step()
+    in_contact = cKDTree(p.x[p.body_mask("projectile")]).query(p.x[wall])[0].min() < 2 * p.h
+    assert held.sum() == n_held and in_contact
     for name in ("x", "v", "rho", "S", "eps_p"):
         assert np.all(np.isfinite(getattr(p, name))), name
     assert np.array_equal(p.x[held], x0[held]) and np.all(p.v[held] == 0.0)

@@ -73,7 +73,8 @@ def active_physics(particles, settings):
 
     With ``settings.skip_inactive_physics`` (the default) the others are left out of every step: the
     return mapping for particles that cannot yield, Pi_ab when alpha = beta = 0, gravity when g = 0,
-    and the artificial stress for pairs with neither member in tension. Contact pairs exist only
+    and the artificial stress for pairs with neither member in tension and for the particles of
+    total-Lagrangian bodies, whose pairs never carry it. Contact pairs exist only
     between bodies, so a one-body scene has none to treat. Leaving a zero term out changes no
     result beyond round-off (tests/test_active_physics.py).
     """
@@ -103,6 +104,22 @@ class Rates:
     contact_pairs: np.ndarray  # (2, C) the particles of each pair of different bodies closer than 2h
     hourglass_power: float = 0.0  # rate of work done by the hourglass control of total-Lagrangian bodies
     L: np.ndarray | None = None  # (N, 3, 3) velocity gradient, the input of Eqs. (8)-(9)
+
+
+def artificial_stress(particles, sigma, rho, settings):
+    """Gray et al.'s artificial stress R (:func:`sphref.equations.artificial_stress`) of every particle.
+
+    It enters only pairs of one updated-Lagrangian body (pairs between bodies carry none, and the pairs
+    inside a total-Lagrangian body are not in the neighbour list), so with ``skip_inactive_physics``
+    it is left zero inside total-Lagrangian bodies: in the 3-D projectile-wall scene that is 10 % of a step.
+    """
+    p, epsilon = particles, settings.artificial_stress_epsilon
+    if settings.reference is None or not settings.skip_inactive_physics:
+        return equations.artificial_stress(sigma, rho, epsilon, p.dim)
+    outside = ~settings.reference.members
+    R = np.zeros((p.n, p.dim, p.dim))
+    R[outside] = equations.artificial_stress(sigma[outside], rho[outside], epsilon, p.dim)
+    return R
 
 
 @dataclass
@@ -170,7 +187,7 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMIN
     R = None
     if settings.artificial_stress_epsilon is not None:
         with times.part("artificial stress"):
-            R = equations.artificial_stress(sigma, rho, settings.artificial_stress_epsilon, p.dim)
+            R = artificial_stress(p, sigma, rho, settings)
     dvdt, drhodt, L = np.zeros((p.n, p.dim)), np.zeros(p.n), np.zeros((p.n, 3, 3))
     viscous_power = artificial_stress_power = 0.0
     contact_pairs = []
@@ -221,26 +238,30 @@ class InsideRates:
 
 
 def total_lagrangian_rates(p, x, v, rho, sigma, settings):
-    """The rates that pairs inside total-Lagrangian bodies contribute (:mod:`sphref.total_lagrangian`)."""
+    """The rates that pairs inside total-Lagrangian bodies contribute (:mod:`sphref.total_lagrangian`):
+    F, F^-1 and the first Piola-Kirchhoff stress per particle, then the pair forces block by block."""
     reference = settings.reference
-    members = reference.members
     F = reference.gradient(x)
     F_inverse, J = total_lagrangian.inverse_and_determinant(F)
     L = reference.gradient(v) @ F_inverse
-    pairs = reference.current_pairs(x)
-    v_ab = equations.pair_velocity(pairs, v)
-    force = total_lagrangian.stress_force(reference, total_lagrangian.first_piola_kirchhoff(sigma, F_inverse, J))
-    hourglass, hourglass_pair_force = total_lagrangian.hourglass_force(reference, F, pairs)
-    dvdt = (force + hourglass) / p.m[:, None]
-    viscous_power = 0.0
-    if settings.viscosity:
-        Pi = equations.artificial_viscosity(pairs, v_ab, rho, p.c0, p.h, settings.alpha, settings.beta)
-        viscous_term = Pi * pairs.gradW_ab
-        dvdt += pairs.sum_over_pairs(-p.m[pairs.j] * viscous_term, p.m[pairs.i] * viscous_term)
-        viscous_power = equations.artificial_viscosity_power(pairs, p.m, v_ab, Pi)
-    drhodt = np.where(members, -rho * np.einsum("nkk->n", L), 0.0)
-    return InsideRates(dvdt=dvdt, L=L, drhodt=drhodt, viscous_power=viscous_power,
-                        hourglass_power=float(np.sum(np.einsum("kp,kp->p", hourglass_pair_force, v_ab))))
+    P = total_lagrangian.first_piola_kirchhoff(sigma, F_inverse, J)
+    dvdt = np.zeros_like(v)
+    viscous_power = hourglass_power = 0.0
+    for block in reference.blocks:
+        r = block.rows
+        pairs = block.current_pairs(x[r])
+        v_ab = equations.pair_velocity(pairs, v[r])
+        hourglass, hourglass_pair_force = total_lagrangian.hourglass_force(block, F[r], pairs)
+        dvdt[r] += (total_lagrangian.stress_force(block, P[r]) + hourglass) / p.m[r, None]
+        hourglass_power += float(np.sum(np.einsum("kp,kp->p", hourglass_pair_force, v_ab)))
+        if settings.viscosity:
+            m = p.m[r]
+            Pi = equations.artificial_viscosity(pairs, v_ab, rho[r], p.c0[r], p.h, settings.alpha, settings.beta)
+            viscous_term = Pi * pairs.gradW_ab
+            dvdt[r] += pairs.sum_over_pairs(-m[pairs.j] * viscous_term, m[pairs.i] * viscous_term)
+            viscous_power += equations.artificial_viscosity_power(pairs, m, v_ab, Pi)
+    drhodt = np.where(reference.members, -rho * np.einsum("nkk->n", L), 0.0)
+    return InsideRates(dvdt=dvdt, L=L, drhodt=drhodt, viscous_power=viscous_power, hourglass_power=hourglass_power)
 
 
 def time_step(particles, rates, cfl):

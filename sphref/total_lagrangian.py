@@ -32,14 +32,14 @@ kernel gradient
 Pairs between bodies, and inside updated-Lagrangian bodies, are untouched: contact works as before.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from sphref import equations
 from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel_and_derivative
-from sphref.neighbours import PairScatter, Pairs
+from sphref.neighbours import BLOCK_PAIRS, PairScatter, Pairs
 from sphref.scene import SceneError
 
 
@@ -70,6 +70,10 @@ class ReferenceConfiguration:
     hourglass_stiffness : (P,) the factor of (delta_a + delta_b) in :func:`hourglass_force`.
     members : (N,) bool, the particles of total-Lagrangian bodies.
     X : (N, d) the positions the reference configuration was built at (meaningful on members only).
+    rows : the particles the pairs join, as in :class:`sphref.neighbours.Pairs`: i and j count from
+        ``rows.start`` and every per-particle attribute is that of these particles.
+    pair_blocks : the configuration cut into blocks of at most :data:`sphref.neighbours.BLOCK_PAIRS`
+        pairs, each a configuration of its own over its rows (see :attr:`blocks`).
     """
 
     i: np.ndarray
@@ -89,6 +93,8 @@ class ReferenceConfiguration:
     hourglass_coefficient: float
     youngs_modulus: np.ndarray  # (N,) E of each particle's material, scales the hourglass force
     X: np.ndarray
+    rows: slice
+    pair_blocks: tuple = ()
 
     @classmethod
     def build(cls, particles, members, youngs_modulus, hourglass_coefficient):
@@ -121,19 +127,44 @@ class ReferenceConfiguration:
         grad_j = -_apply(equations.per_pair(M_inverse_T, j), grad)
         E = 0.5 * (youngs_modulus[i] + youngs_modulus[j])
         hourglass_stiffness = 0.5 * hourglass_coefficient * V0[i] * V0[j] * W0 / r**2 * E
-        return cls(i=i, j=j, X_ab=X_ab, W0_ab=W0, grad_i=grad_i, grad_j=grad_j, V0=V0, V0_grad_i=V0[j] * grad_i,
-                   V0_grad_j=V0[i] * grad_j, V0_V0=V0[i] * V0[j], hourglass_stiffness=hourglass_stiffness, members=members,
-                   scatter=scatter, h=p.h, hourglass_coefficient=hourglass_coefficient, youngs_modulus=youngs_modulus,
-                   X=p.x.copy())
+        whole = cls(i=i, j=j, X_ab=X_ab, W0_ab=W0, grad_i=grad_i, grad_j=grad_j, V0=V0, V0_grad_i=V0[j] * grad_i,
+                    V0_grad_j=V0[i] * grad_j, V0_V0=V0[i] * V0[j], hourglass_stiffness=hourglass_stiffness, members=members,
+                    scatter=scatter, h=p.h, hourglass_coefficient=hourglass_coefficient, youngs_modulus=youngs_modulus,
+                    X=p.x.copy(), rows=slice(0, p.n))
+        whole.pair_blocks = tuple(whole._block(k) for k in range(0, len(i), BLOCK_PAIRS))
+        return whole
+
+    def _block(self, start):
+        """The pairs start, ..., start + BLOCK_PAIRS - 1 as a configuration over the particles they join."""
+        pairs = slice(start, start + BLOCK_PAIRS)
+        i, j = self.i[pairs], self.j[pairs]
+        first, last = int(min(i.min(), j.min())), int(max(i.max(), j.max()))
+        rows = slice(first, last + 1)
+        i, j = i - first, j - first
+        return replace(self, i=i, j=j, X_ab=self.X_ab[:, pairs], W0_ab=self.W0_ab[pairs], grad_i=self.grad_i[:, pairs],
+                       grad_j=self.grad_j[:, pairs], V0=self.V0[rows], V0_grad_i=self.V0_grad_i[:, pairs],
+                       V0_grad_j=self.V0_grad_j[:, pairs], V0_V0=self.V0_V0[pairs],
+                       hourglass_stiffness=self.hourglass_stiffness[pairs], members=self.members[rows],
+                       scatter=PairScatter(i, j, last + 1 - first), youngs_modulus=self.youngs_modulus[rows],
+                       X=self.X[rows], rows=rows, pair_blocks=())
+
+    @property
+    def blocks(self):
+        """The configuration's blocks of pairs (:attr:`pair_blocks`; itself for a block): every sum over
+        its pairs is the sum of the blocks' sums, taken over cache-sized arrays (:mod:`sphref.neighbours`)."""
+        return self.pair_blocks or (self,)
 
     def gradient(self, field):
         """sum_b V0_b (f_b - f_a) (x) grad~W_ab of a per-particle vector field f (N, d): F for f = x, dF/dt for f = v.
 
         Returns (N, d, d); the identity for particles outside the total-Lagrangian bodies.
         """
-        f_ab = equations.per_pair(field, self.i) - equations.per_pair(field, self.j)
-        result = self.scatter(_outer(-f_ab, self.V0_grad_i), _outer(f_ab, self.V0_grad_j))
-        result[~self.members] = np.eye(field.shape[1])
+        d = field.shape[1]
+        result = np.zeros((len(field), d, d))
+        for block in self.blocks:
+            f_ab = equations.per_pair(field[block.rows], block.i) - equations.per_pair(field[block.rows], block.j)
+            result[block.rows] += block.scatter(_outer(-f_ab, block.V0_grad_i), _outer(f_ab, block.V0_grad_j))
+        result[~self.members] = np.eye(d)
         return result
 
     def current_pairs(self, x):
@@ -143,7 +174,7 @@ class ReferenceConfiguration:
         r_ab = np.sqrt(np.einsum("kp,kp->p", x_ab, x_ab))
         W, dWdr = kernel_and_derivative(r_ab, self.h, d)
         return Pairs(i=self.i, j=self.j, x_ab=x_ab, r_ab=r_ab, W_ab=W, gradW_ab=dWdr / r_ab * x_ab,
-                     same_body=np.ones(len(self.i), dtype=bool), scatter=self.scatter)
+                     same_body=np.ones(len(self.i), dtype=bool), scatter=self.scatter, rows=self.rows)
 
 
 def inverse_and_determinant(F):

@@ -17,7 +17,7 @@ import numpy as np
 
 from sphref import equations, total_lagrangian
 from sphref.kernel import kernel
-from sphref.neighbours import Pairs
+from sphref.neighbours import Pairs, global_index
 from sphref.plasticity import radial_return, released_elastic_energy
 from sphref.timing import NO_TIMING
 
@@ -132,7 +132,7 @@ class PairSums:
     L: np.ndarray  # (n, 3, 3)
     viscous_power: float
     artificial_stress_power: float
-    contact_pairs: np.ndarray  # (2, C), counted from the first particle of the pairs' rows
+    contact_pairs: np.ndarray  # (2, C), counted among the pairs' rows
 
 
 def pair_sums(pairs, m, c0, h, v, rho, sigma, P, R, settings, times=NO_TIMING):
@@ -205,7 +205,7 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMIN
         L[r] += block.L
         viscous_power += block.viscous_power
         artificial_stress_power += block.artificial_stress_power
-        contact_pairs.append(block.contact_pairs + r.start)
+        contact_pairs.append(global_index(r, block.contact_pairs))
     if settings.gravity is not None:
         dvdt += settings.gravity
     hourglass_power = 0.0

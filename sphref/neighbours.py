@@ -82,6 +82,28 @@ def _ones(n):
     return _shared_ones[:n]
 
 
+def particles_joined(i, j):
+    """The particles that pairs (i, j) join, as ``rows`` for :class:`Pairs`, and the pairs counted among them.
+
+    A slice of consecutive particles where at least half of the particles in their range take part
+    (a block of a 2-D lattice's pairs, sorted by i); otherwise the particles that take part, as an
+    index array (in a 3-D lattice the pairs of a block join particles whole planes apart, and the
+    per-particle work on the whole range between them would outweigh the pairs'). Returns rows,
+    local i, local j and the number of particles.
+    """
+    first, last = int(min(i.min(), j.min())), int(max(i.max(), j.max()))
+    taking_part = np.bincount(np.concatenate([i, j]) - first, minlength=last + 1 - first) > 0
+    if 2 * np.count_nonzero(taking_part) >= last + 1 - first:
+        return slice(first, last + 1), i - first, j - first, last + 1 - first
+    local = np.cumsum(taking_part) - 1
+    return np.flatnonzero(taking_part) + first, local[i - first], local[j - first], int(local[-1]) + 1
+
+
+def global_index(rows, local):
+    """The particle numbers of ``local`` indices counted among ``rows`` (a slice or an index array)."""
+    return local + (rows.start or 0) if isinstance(rows, slice) else rows[local]
+
+
 @dataclass
 class Pairs:
     """Particle pairs (each once, i < j) and their geometry at one instant.
@@ -93,7 +115,7 @@ class Pairs:
     Attributes
     ----------
     i, j : (P,) int arrays
-        Particle indices of each pair, a = i and b = j, counted from ``rows.start``.
+        Particle indices of each pair, a = i and b = j, counted among ``rows`` (:func:`global_index`).
     x_ab : (d, P)
         r_a - r_b.
     r_ab : (P,)
@@ -106,10 +128,10 @@ class Pairs:
         True where both particles belong to the same body.
     scatter : PairScatter
         The segment-sum operator of this pair list.
-    rows : slice
+    rows : slice or index array
         The particles the pairs join: per-particle arrays given to the equations with these pairs are
         ``array[rows]``, and their sums are the rates of those particles. All of them for a whole list;
-        a range of consecutive particles for a block (:meth:`NeighbourList.blocks`).
+        for a block (:meth:`NeighbourList.blocks`), those of :func:`particles_joined`.
     """
 
     i: np.ndarray
@@ -144,7 +166,8 @@ class Pairs:
         r_ab = np.sqrt(np.einsum("kp,kp->p", x_ab, x_ab))
         if np.any(r_ab == 0.0):
             k = np.argmin(r_ab)
-            raise ValueError(f"particles {i[k] + (rows.start or 0)} and {j[k] + (rows.start or 0)} share the same position")
+            a, b = global_index(rows, i[k]), global_index(rows, j[k])
+            raise ValueError(f"particles {a} and {b} share the same position")
         W_ab, dWdr = kernel_and_derivative(r_ab, h, x_ab.shape[0])
         return cls(i=i, j=j, x_ab=x_ab, r_ab=r_ab, W_ab=W_ab, gradW_ab=dWdr / r_ab * x_ab,  # dW/dr r_ab / |r_ab|
                    same_body=same_body, scatter=scatter, rows=rows)
@@ -209,6 +232,7 @@ class NeighbourList:
         return np.take(x_by_component, i, axis=1) - np.take(x_by_component, j, axis=1)
 
     def _rebuild(self, x):
+        self._blocks = self._whole_list = self._reference = None  # the old list's memory is free for the new one
         ij = self._query(x, SUPPORT_RADIUS_IN_H * self.h + self.skin)
         same_body = self.body[ij[:, 0]] == self.body[ij[:, 1]]
         if self.total_lagrangian is not None:
@@ -219,6 +243,7 @@ class NeighbourList:
         # (other body, i, j) sorts four times faster than np.lexsort on the three.
         n = len(x)
         key = (~same_body).astype(np.int64) * (n * n) + ij[:, 0] * n + ij[:, 1]
+        del ij
         key.sort()
         same_body = key < n * n
         i, j = np.divmod(key % (n * n), n)
@@ -233,8 +258,8 @@ class NeighbourList:
         if self._needs_rebuild(x):
             self._rebuild(x)
         if self._whole_list is None:
-            i = np.concatenate([b.i + b.rows.start for b in self._blocks] or [np.zeros(0, dtype=int)])
-            j = np.concatenate([b.j + b.rows.start for b in self._blocks] or [np.zeros(0, dtype=int)])
+            i = np.concatenate([global_index(b.rows, b.i) for b in self._blocks] or [np.zeros(0, dtype=int)])
+            j = np.concatenate([global_index(b.rows, b.j) for b in self._blocks] or [np.zeros(0, dtype=int)])
             same_body = np.concatenate([b.same_body for b in self._blocks] or [np.zeros(0, dtype=bool)])
             self._whole_list = (i, j, same_body, PairScatter(i, j, len(x)))
         i, j, same_body, scatter = self._whole_list
@@ -254,9 +279,9 @@ class NeighbourList:
 
 @dataclass
 class _PairBlock:
-    """The part of a pair list that stays fixed between rebuilds: its pairs, counted from ``rows.start``."""
+    """The part of a pair list that stays fixed between rebuilds: its pairs, counted among ``rows``."""
 
-    rows: slice
+    rows: slice | np.ndarray
     i: np.ndarray
     j: np.ndarray
     same_body: np.ndarray
@@ -264,10 +289,8 @@ class _PairBlock:
 
     @classmethod
     def of(cls, i, j, same_body):
-        first, last = int(min(i.min(), j.min())), int(max(i.max(), j.max()))
-        i, j = i - first, j - first
-        return cls(rows=slice(first, last + 1), i=i, j=j, same_body=same_body,
-                   scatter=PairScatter(i, j, last + 1 - first))
+        rows, i, j, n = particles_joined(i, j)
+        return cls(rows=rows, i=i, j=j, same_body=same_body, scatter=PairScatter(i, j, n))
 
 
 def find_pairs(x, h, body):

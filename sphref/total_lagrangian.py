@@ -39,7 +39,7 @@ from scipy.spatial import cKDTree
 
 from sphref import equations
 from sphref.kernel import SUPPORT_RADIUS_IN_H, kernel_and_derivative
-from sphref.neighbours import BLOCK_PAIRS, PairScatter, Pairs
+from sphref.neighbours import BLOCK_PAIRS, PairScatter, Pairs, particles_joined
 from sphref.scene import SceneError
 
 
@@ -70,8 +70,8 @@ class ReferenceConfiguration:
     hourglass_stiffness : (P,) the factor of (delta_a + delta_b) in :func:`hourglass_force`.
     members : (N,) bool, the particles of total-Lagrangian bodies.
     X : (N, d) the positions the reference configuration was built at (meaningful on members only).
-    rows : the particles the pairs join, as in :class:`sphref.neighbours.Pairs`: i and j count from
-        ``rows.start`` and every per-particle attribute is that of these particles.
+    rows : the particles the pairs join, as in :class:`sphref.neighbours.Pairs`: i and j count among
+        them and every per-particle attribute is that of these particles.
     pair_blocks : the configuration cut into blocks of at most :data:`sphref.neighbours.BLOCK_PAIRS`
         pairs, each a configuration of its own over its rows (see :attr:`blocks`).
     """
@@ -93,7 +93,7 @@ class ReferenceConfiguration:
     hourglass_coefficient: float
     youngs_modulus: np.ndarray  # (N,) E of each particle's material, scales the hourglass force
     X: np.ndarray
-    rows: slice
+    rows: slice | np.ndarray
     pair_blocks: tuple = ()
 
     @classmethod
@@ -137,15 +137,12 @@ class ReferenceConfiguration:
     def _block(self, start):
         """The pairs start, ..., start + BLOCK_PAIRS - 1 as a configuration over the particles they join."""
         pairs = slice(start, start + BLOCK_PAIRS)
-        i, j = self.i[pairs], self.j[pairs]
-        first, last = int(min(i.min(), j.min())), int(max(i.max(), j.max()))
-        rows = slice(first, last + 1)
-        i, j = i - first, j - first
+        rows, i, j, n = particles_joined(self.i[pairs], self.j[pairs])
         return replace(self, i=i, j=j, X_ab=self.X_ab[:, pairs], W0_ab=self.W0_ab[pairs], grad_i=self.grad_i[:, pairs],
                        grad_j=self.grad_j[:, pairs], V0=self.V0[rows], V0_grad_i=self.V0_grad_i[:, pairs],
                        V0_grad_j=self.V0_grad_j[:, pairs], V0_V0=self.V0_V0[pairs],
                        hourglass_stiffness=self.hourglass_stiffness[pairs], members=self.members[rows],
-                       scatter=PairScatter(i, j, last + 1 - first), youngs_modulus=self.youngs_modulus[rows],
+                       scatter=PairScatter(i, j, n), youngs_modulus=self.youngs_modulus[rows],
                        X=self.X[rows], rows=rows, pair_blocks=())
 
     @property

@@ -220,7 +220,11 @@ def table(results):
     return "\n".join(rows)
 
 
-def write_table_into_readme(results):
+def write_results(results, out):
+    """The JSON file ``out`` and the table in benchmarks/README.md, each written atomically."""
+    from sphref import io  # here, not at the top: a PySPH child need not have sphref
+
+    io.write_atomic(out, json.dumps(results, indent=2) + "\n")
     text = README.read_text()
     begin, end = text.index(TABLE_BEGIN) + len(TABLE_BEGIN), text.index(TABLE_END)
     load = results["load_average"]
@@ -229,7 +233,7 @@ def write_table_into_readme(results):
             f"benchmark itself adds 1: above that, other work shared the machine); {results['method']}.")
     if not results["pysph"]["available"]:
         note += f" PySPH was not importable ({results['pysph']['why']}), so sphref's column only."
-    README.write_text(text[:begin] + "\n" + note + "\n\n" + table(results) + "\n" + text[end:])
+    io.write_atomic(README, text[:begin] + "\n" + note + "\n\n" + table(results) + "\n" + text[end:])
 
 
 def main():
@@ -261,10 +265,7 @@ def main():
         "pysph": {"available": available, "python": args.pysph_python, "why": "" if available else why},
         "cases": cases,
     }
-    with open(args.out, "w") as handle:
-        json.dump(results, handle, indent=2)
-        handle.write("\n")
-    write_table_into_readme(results)
+    write_results(results, args.out)
     print(table(results))
 
 

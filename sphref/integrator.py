@@ -73,8 +73,8 @@ def active_physics(particles, settings):
 
     With ``settings.skip_inactive_physics`` (the default) the others are left out of every step: the
     return mapping for particles that cannot yield, Pi_ab when alpha = beta = 0, gravity when g = 0,
-    and the artificial stress for pairs with neither member in tension and for the particles of
-    total-Lagrangian bodies, whose pairs never carry it. Contact pairs exist only
+    and the artificial stress for pairs with neither member in tension (for every pair while nothing
+    is in tension) and for the particles of total-Lagrangian bodies, whose pairs never carry it. Contact pairs exist only
     between bodies, so a one-body scene has none to treat. Leaving a zero term out changes no
     result beyond round-off (tests/test_active_physics.py).
     """
@@ -107,7 +107,8 @@ class Rates:
 
 
 def artificial_stress(particles, sigma, rho, settings):
-    """Gray et al.'s artificial stress R (:func:`sphref.equations.artificial_stress`) of every particle.
+    """Gray et al.'s artificial stress R (:func:`sphref.equations.artificial_stress`) of every particle,
+    or None where ``skip_inactive_physics`` finds it zero everywhere (nothing in tension).
 
     It enters only pairs of one updated-Lagrangian body (pairs between bodies carry none, and the pairs
     inside a total-Lagrangian body are not in the neighbour list), so with ``skip_inactive_physics``
@@ -115,10 +116,13 @@ def artificial_stress(particles, sigma, rho, settings):
     """
     p, epsilon = particles, settings.artificial_stress_epsilon
     if settings.reference is None or not settings.skip_inactive_physics:
-        return equations.artificial_stress(sigma, rho, epsilon, p.dim)
-    outside = ~settings.reference.members
-    R = np.zeros((p.n, p.dim, p.dim))
-    R[outside] = equations.artificial_stress(sigma[outside], rho[outside], epsilon, p.dim)
+        R = equations.artificial_stress(sigma, rho, epsilon, p.dim)
+    else:
+        outside = ~settings.reference.members
+        R = np.zeros((p.n, p.dim, p.dim))
+        R[outside] = equations.artificial_stress(sigma[outside], rho[outside], epsilon, p.dim)
+    if settings.skip_inactive_physics and not R.any():
+        return None  # nothing is in tension: the artificial stress is zero on every pair
     return R
 
 
@@ -164,10 +168,12 @@ def pair_sums(pairs, m, c0, h, v, rho, sigma, P, R, settings, times=NO_TIMING):
         artificial_stress_power = 0.0
         if artificial_stress_term is not None:
             artificial_stress_power = equations.artificial_stress_power(pairs, m, v_ab, artificial_stress_term)
-        touching = ~pairs.same_body & pairs.interacting
+        contact_pairs = np.zeros((2, 0), dtype=int)
+        if not pairs.same_body.all():
+            touching = ~pairs.same_body & pairs.interacting
+            contact_pairs = np.stack([pairs.i[touching], pairs.j[touching]])
     return PairSums(dvdt=dvdt, drhodt=drhodt, L=L, viscous_power=viscous_power,
-                    artificial_stress_power=artificial_stress_power,
-                    contact_pairs=np.stack([pairs.i[touching], pairs.j[touching]]))
+                    artificial_stress_power=artificial_stress_power, contact_pairs=contact_pairs)
 
 
 def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMING):

@@ -6,7 +6,8 @@ elastic limit struck at 500 m/s, five times the paper's speed, at 20, 10 and 5 m
 3 ms, long enough for a wall that tears to do so). The plastic-projectile scene's wall is
 total-Lagrangian (sphref/physics/total_lagrangian.py); the setups ending in "-updated-lagrangian" repeat its
 cases with the paper's updated-Lagrangian wall, the evidence for that default; those ending in "-balsara"
-repeat the elastic limit and the Sec. 4 projectile with Balsara's switch on the artificial viscosity.
+repeat the elastic limit and the Sec. 4 projectile with Balsara's switch on the artificial viscosity, and
+those ending in "-reconstructed" with the reconstructed viscosity.
 """
 
 from dataclasses import dataclass, field
@@ -19,6 +20,7 @@ IMPACT_500 = ["materials.projectile.yield_stress=1e12", "bodies.projectile.veloc
               "simulation.end_time=0.003", "simulation.snapshot_interval=2.5e-4"]
 PAPER_WALL = ['bodies.wall.formulation="updated-lagrangian"']
 BALSARA = 'simulation.viscosity="balsara"'  # the paper's Pi_ab limited by Balsara's switch (docs/modelling.md, decision 22)
+RECONSTRUCTED = 'simulation.viscosity="reconstructed"'  # Pi_ab on the reconstructed approach rate (decision 23)
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,10 @@ SETUPS = [
           [*ELASTIC_LIMIT, BALSARA]),
     Setup("plastic-projectile-balsara", "Sec. 4, Y = 5 MPa, with Balsara's switch on the viscosity", "plastic-projectile",
           [*PLASTIC_PROJECTILE, BALSARA]),
+    Setup("elastic-limit-reconstructed", "Elastic limit with the reconstructed viscosity", "plastic-projectile",
+          [*ELASTIC_LIMIT, RECONSTRUCTED]),
+    Setup("plastic-projectile-reconstructed", "Sec. 4, Y = 5 MPa, with the reconstructed viscosity",
+          "plastic-projectile", [*PLASTIC_PROJECTILE, RECONSTRUCTED]),
 ]
 
 BY_NAME = {setup.name: setup for setup in SETUPS}

@@ -14,7 +14,7 @@ them: a benchmark that needed a coefficient of its own would be a finding, not a
 
 from dataclasses import dataclass, field
 
-VISCOSITIES = ("paper", "balsara")
+VISCOSITIES = ("paper", "balsara", "reconstructed")
 TAYLOR_ROWS = (81, 51, 30)  # rows along the bar: about 8, 5 and 3 particles per radius; finest first
 PAPER_TAYLOR_ROWS = (51, 30)  # the paper's viscosity is not run at 8 per radius: two hours on a shared 2-core machine
 TAYLOR_LENGTH = 0.0324  # m

@@ -11,10 +11,16 @@ from pathlib import Path
 import numpy as np
 
 from sphref.files import io
+from sphref.run.plot import plot_final_shapes
 from verification.convergence.studies import SETUPS, STOPPED_BY_HAND
 from verification.record import markdown_table, new_figure, save_figure
 
 REFINEMENT = 2.0  # each resolution halves dx
+# The projectile of the finest elastic limit frame by frame, with each viscosity: drawn from the case's
+# snapshots where they are on this machine (they are not committed), the committed figure kept otherwise.
+FRAMES_SETUPS = ("elastic-limit", "elastic-limit-balsara", "elastic-limit-reconstructed")
+FRAMES_DX = "0.0025"
+FRAMES_TIMES = (0.004, 0.007, 0.01)  # s; the nearest snapshot to each
 MIN_ORDER = 0.5  # below this observed order, or with an extrapolation farther than MAX_EXTRAPOLATION from
 MAX_EXTRAPOLATION = 0.1  # the finest value (relative), a monotone sequence is not called converged
 
@@ -177,6 +183,22 @@ def _figure_energy(loaded, out_dir):
     return save_figure(fig, out_dir, "convergence_energy.png")
 
 
+def _figure_frames(runs, setup, out_dir):
+    """The name of the frames figure of ``setup``'s FRAMES_DX case, drawn anew if its snapshots are here;
+    None if there is neither snapshots nor a committed figure."""
+    name = f"frames_{setup.name}_{float(FRAMES_DX) * 1e3:g}mm.png"
+    paths = io.list_snapshots(Path(runs) / setup.name / "cases" / FRAMES_DX / "snapshots")
+    if paths:
+        snapshots = [io.read_snapshot(path) for path in paths]
+        times = np.array([float(snapshot["time"]) for snapshot in snapshots])
+        picked = sorted({int(np.abs(times - t).argmin()) for t in FRAMES_TIMES})
+        plot_final_shapes([snapshots[k] for k in picked], [f"t = {1e3 * times[k]:.1f} ms" for k in picked],
+                          float(FRAMES_DX), out_dir / name, body="projectile",
+                          title=f"{setup.title}, dx = {float(FRAMES_DX) * 1e3:g} mm: the projectile alone "
+                                "(white inside it: a gap between particles)")
+    return name if (out_dir / name).exists() else None
+
+
 def _fmt(value, digits=4):
     if value is None:
         return "—"
@@ -270,6 +292,9 @@ def write_report(runs, out_dir):
         lines += [markdown_table(header, rows), ""]
         lines += _summary_lines(setup, cases, table)
         lines += [f"![{setup.name}]({_figure_measures(setup, cases, table, out_dir)})", ""]
+        frames = _figure_frames(runs, setup, out_dir) if setup.name in FRAMES_SETUPS else None
+        if frames:
+            lines += [f"![the projectile at dx = {float(FRAMES_DX) * 1e3:g} mm]({frames})", ""]
         intact_rows = []
         for case in cases:
             s = case.summary

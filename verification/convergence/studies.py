@@ -1,4 +1,5 @@
-"""The cases of the convergence study: each setup run at every resolution, with the scenes' defaults.
+"""The cases of the convergence study: each setup run at every resolution, with the scenes' defaults
+but for the artificial viscosity, which each setup names.
 
 An elastic projectile (the elastic limit, Y = 1e12 Pa), the paper's Sec. 4 elastoplastic projectile
 (Y = 5 MPa) and its Sec. 5 elastoplastic wall at Y = 2e8 Pa, each at 20, 10, 5 and 2.5 mm; and the
@@ -6,8 +7,10 @@ elastic limit struck at 500 m/s, five times the paper's speed, at 20, 10 and 5 m
 3 ms, long enough for a wall that tears to do so). The plastic-projectile scene's wall is
 total-Lagrangian (sphref/physics/total_lagrangian.py); the setups ending in "-updated-lagrangian" repeat its
 cases with the paper's updated-Lagrangian wall, the evidence for that default; those ending in "-balsara"
-repeat the elastic limit and the Sec. 4 projectile with Balsara's switch on the artificial viscosity, and
-those ending in "-reconstructed" with the reconstructed viscosity.
+repeat the elastic limit and the Sec. 4 projectile with Balsara's switch on the artificial viscosity. The
+setups without a viscosity in their name name the paper's (sphref's default); those ending in
+"-reconstructed" repeat the four main setups with the reconstructed viscosity (the Sec. 5 wall and the
+500 m/s impact at 20, 10 and 5 mm only).
 """
 
 from dataclasses import dataclass, field
@@ -18,9 +21,11 @@ ELASTIC_LIMIT = ["materials.projectile.yield_stress=1e12", "simulation.end_time=
 PLASTIC_PROJECTILE = ["simulation.end_time=0.02", *UNTIL_SEPARATED]
 IMPACT_500 = ["materials.projectile.yield_stress=1e12", "bodies.projectile.velocity=[-500.0, 0.0]",
               "simulation.end_time=0.003", "simulation.snapshot_interval=2.5e-4"]
+PLASTIC_WALL = ["materials.wall.yield_stress=2e8", "simulation.end_time=0.04", *UNTIL_SEPARATED]
 PAPER_WALL = ['bodies.wall.formulation="updated-lagrangian"']
 BALSARA = 'simulation.viscosity="balsara"'  # the paper's Pi_ab limited by Balsara's switch (docs/modelling.md, decision 22)
-RECONSTRUCTED = 'simulation.viscosity="reconstructed"'  # Pi_ab on the reconstructed approach rate (decision 23)
+RECONSTRUCTED = 'simulation.viscosity="reconstructed"'  # Pi_ab of the reconstructed approach rate (decisions 23-24)
+PAPER = 'simulation.viscosity="paper"'  # Cleary's constant Pi_ab, sphref's default, named
 
 
 @dataclass(frozen=True)
@@ -33,28 +38,34 @@ class Setup:
 
 
 SETUPS = [
-    Setup("elastic-limit", "Elastic projectile (Y = 1e12 Pa) against the elastic wall", "plastic-projectile",
-          ELASTIC_LIMIT),
-    Setup("plastic-projectile", "Sec. 4: elastoplastic projectile, Y = 5 MPa", "plastic-projectile",
-          PLASTIC_PROJECTILE),
-    Setup("plastic-wall", "Sec. 5: elastoplastic wall, Y = 2e8 Pa", "plastic-wall",
-          ["materials.wall.yield_stress=2e8", "simulation.end_time=0.04", *UNTIL_SEPARATED]),
-    Setup("impact-500", "Elastic limit at 500 m/s, first 3 ms", "plastic-projectile", IMPACT_500,
-          ("0.005", "0.01", "0.02")),
-    Setup("elastic-limit-updated-lagrangian", "Elastic limit with the paper's updated-Lagrangian wall",
-          "plastic-projectile", [*ELASTIC_LIMIT, *PAPER_WALL]),
-    Setup("plastic-projectile-updated-lagrangian", "Sec. 4, Y = 5 MPa, with the paper's updated-Lagrangian wall",
-          "plastic-projectile", [*PLASTIC_PROJECTILE, *PAPER_WALL]),
-    Setup("impact-500-updated-lagrangian", "Elastic limit at 500 m/s, first 3 ms, the paper's updated-Lagrangian wall",
-          "plastic-projectile", [*IMPACT_500, *PAPER_WALL], ("0.005", "0.01", "0.02")),
+    Setup("elastic-limit", "Elastic projectile (Y = 1e12 Pa) against the elastic wall, the paper's viscosity",
+          "plastic-projectile", [*ELASTIC_LIMIT, PAPER]),
+    Setup("plastic-projectile", "Sec. 4: elastoplastic projectile, Y = 5 MPa, the paper's viscosity", "plastic-projectile",
+          [*PLASTIC_PROJECTILE, PAPER]),
+    Setup("plastic-wall", "Sec. 5: elastoplastic wall, Y = 2e8 Pa, the paper's viscosity", "plastic-wall",
+          [*PLASTIC_WALL, PAPER]),
+    Setup("impact-500", "Elastic limit at 500 m/s, first 3 ms, the paper's viscosity", "plastic-projectile",
+          [*IMPACT_500, PAPER], ("0.005", "0.01", "0.02")),
+    Setup("elastic-limit-updated-lagrangian", "Elastic limit with the paper's updated-Lagrangian wall and viscosity",
+          "plastic-projectile", [*ELASTIC_LIMIT, *PAPER_WALL, PAPER]),
+    Setup("plastic-projectile-updated-lagrangian",
+          "Sec. 4, Y = 5 MPa, with the paper's updated-Lagrangian wall and viscosity", "plastic-projectile",
+          [*PLASTIC_PROJECTILE, *PAPER_WALL, PAPER]),
+    Setup("impact-500-updated-lagrangian",
+          "Elastic limit at 500 m/s, first 3 ms, the paper's updated-Lagrangian wall and viscosity",
+          "plastic-projectile", [*IMPACT_500, *PAPER_WALL, PAPER], ("0.005", "0.01", "0.02")),
     Setup("elastic-limit-balsara", "Elastic limit with Balsara's switch on the viscosity", "plastic-projectile",
           [*ELASTIC_LIMIT, BALSARA]),
     Setup("plastic-projectile-balsara", "Sec. 4, Y = 5 MPa, with Balsara's switch on the viscosity", "plastic-projectile",
           [*PLASTIC_PROJECTILE, BALSARA]),
-    Setup("elastic-limit-reconstructed", "Elastic limit with the reconstructed viscosity", "plastic-projectile",
-          [*ELASTIC_LIMIT, RECONSTRUCTED]),
+    Setup("elastic-limit-reconstructed", "Elastic limit with the reconstructed viscosity",
+          "plastic-projectile", [*ELASTIC_LIMIT, RECONSTRUCTED]),
     Setup("plastic-projectile-reconstructed", "Sec. 4, Y = 5 MPa, with the reconstructed viscosity",
           "plastic-projectile", [*PLASTIC_PROJECTILE, RECONSTRUCTED]),
+    Setup("plastic-wall-reconstructed", "Sec. 5, Y = 2e8 Pa, with the reconstructed viscosity",
+          "plastic-wall", [*PLASTIC_WALL, RECONSTRUCTED], ("0.005", "0.01", "0.02")),
+    Setup("impact-500-reconstructed", "Elastic limit at 500 m/s, first 3 ms, the reconstructed viscosity",
+          "plastic-projectile", [*IMPACT_500, RECONSTRUCTED], ("0.005", "0.01", "0.02")),
 ]
 
 BY_NAME = {setup.name: setup for setup in SETUPS}

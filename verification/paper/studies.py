@@ -8,8 +8,10 @@ next to the study.
 
 from dataclasses import dataclass, field
 
-PROJECTILE_RUN = ["simulation.end_time=0.02", "simulation.stop_when_separated=true"]
-WALL_RUN = ["simulation.end_time=0.04", "simulation.stop_when_separated=true"]
+# The reproduction uses the paper's method, whatever sphref's defaults: Cleary's constant Pi_ab.
+PAPER_METHOD = ['simulation.viscosity="paper"']
+PROJECTILE_RUN = ["simulation.end_time=0.02", "simulation.stop_when_separated=true", *PAPER_METHOD]
+WALL_RUN = ["simulation.end_time=0.04", "simulation.stop_when_separated=true", *PAPER_METHOD]
 FINE = ["simulation.resolution=0.005"]
 
 
@@ -42,7 +44,8 @@ STUDIES = [
           "materials.wall.yield_stress",
           ("1e6", "2e6", "5e6", "1e7", "2e7", "5e7", "1e8", "2e8", "6e8", "1e9"), WALL_RUN),
     Study("wall-long", "Sec. 5.2, Fig. 13: elastoplastic wall, Y = 1 MPa, to 100 ms", "plastic-wall",
-          "materials.wall.yield_stress", ("1e6",), ["simulation.end_time=0.1", "simulation.snapshot_interval=0.004"]),
+          "materials.wall.yield_stress", ("1e6",),
+          ["simulation.end_time=0.1", "simulation.snapshot_interval=0.004", *PAPER_METHOD]),
     Study("projectile-yield-5mm", "Sec. 4.1 headline cases at 5 mm", "plastic-projectile",
           "materials.projectile.yield_stress", ("1e5", "5e6", "1e8"), PROJECTILE_RUN + FINE),
     Study("wall-yield-5mm", "Sec. 5 headline cases at 5 mm", "plastic-wall",

@@ -18,7 +18,8 @@ from verification.record import markdown_table, new_figure, save_figure
 REFINEMENT = 2.0  # each resolution halves dx
 # The projectile of the finest elastic limit frame by frame, with each viscosity: drawn from the case's
 # snapshots where they are on this machine (they are not committed), the committed figure kept otherwise.
-FRAMES_SETUPS = ("elastic-limit", "elastic-limit-balsara", "elastic-limit-reconstructed")
+FRAMES_SETUPS = {"elastic-limit": "the paper's viscosity", "elastic-limit-balsara": "Balsara's switch",
+                 "elastic-limit-reconstructed": "the reconstructed viscosity"}
 FRAMES_DX = "0.0025"
 FRAMES_TIMES = (0.004, 0.007, 0.01)  # s; the nearest snapshot to each
 MIN_ORDER = 0.5  # below this observed order, or with an extrapolation farther than MAX_EXTRAPOLATION from
@@ -194,8 +195,8 @@ def _figure_frames(runs, setup, out_dir):
         picked = sorted({int(np.abs(times - t).argmin()) for t in FRAMES_TIMES})
         plot_final_shapes([snapshots[k] for k in picked], [f"t = {1e3 * times[k]:.1f} ms" for k in picked],
                           float(FRAMES_DX), out_dir / name, body="projectile",
-                          title=f"{setup.title}, dx = {float(FRAMES_DX) * 1e3:g} mm: the projectile alone "
-                                "(white inside it: a gap between particles)")
+                          title=f"Elastic limit, {FRAMES_SETUPS[setup.name]}, dx = {float(FRAMES_DX) * 1e3:g} mm: "
+                                "the projectile alone (white inside it: a gap between particles)")
     return name if (out_dir / name).exists() else None
 
 

@@ -90,7 +90,7 @@ def taylor_section(runs, out_dir):
 def taylor_figures(runs, out_dir):
     """The final shapes, every viscosity side by side, one figure per resolution run with more than one."""
     names = []
-    for value in BY_NAME["taylor-bar-paper"].values:
+    for value in BY_NAME["taylor-bar-paper"].benchmark.values:
         shapes, starts, labels = [], [], []
         for viscosity in VISCOSITIES:
             case = finished_cases(runs, BY_NAME[f"taylor-bar-{viscosity}"]).get(float(value))
@@ -125,6 +125,9 @@ def elastic_section(runs):
     lines.append(markdown_table(["viscosity", "dx (mm)", "COR", "viscous work", "artificial-stress work",
                                  "ledger residual", "intact", "wall time (s)"], table,
                                 [None, ".1f", ".4f", None, None, None, None, ".0f"]))
+    lines += ["", "The convergence study runs the same cases on to 2.5 mm with each viscosity "
+                  "(`verification/convergence/REPORT.md`, setups `elastic-limit`, `elastic-limit-balsara` and "
+                  "`elastic-limit-reconstructed`)."]
     return lines + [""]
 
 

@@ -16,14 +16,14 @@ from verification.convergence.studies import SETUPS, STOPPED_BY_HAND
 from verification.record import markdown_table, new_figure, save_figure
 
 REFINEMENT = 2.0  # each resolution halves dx
+MIN_ORDER = 0.5  # below this observed order, or with an extrapolation farther than MAX_EXTRAPOLATION from
+MAX_EXTRAPOLATION = 0.1  # the finest value (relative), a monotone sequence is not called converged
 # The projectile of the finest elastic limit frame by frame, with each viscosity: drawn from the case's
 # snapshots where they are on this machine (they are not committed), the committed figure kept otherwise.
 FRAMES_SETUPS = {"elastic-limit": "the paper's viscosity", "elastic-limit-balsara": "Balsara's switch",
                  "elastic-limit-reconstructed": "the reconstructed viscosity"}
 FRAMES_DX = "0.0025"
 FRAMES_TIMES = (0.004, 0.007, 0.01)  # s; the nearest snapshot to each
-MIN_ORDER = 0.5  # below this observed order, or with an extrapolation farther than MAX_EXTRAPOLATION from
-MAX_EXTRAPOLATION = 0.1  # the finest value (relative), a monotone sequence is not called converged
 
 
 @dataclass

@@ -88,7 +88,9 @@ def taylor_section(runs, out_dir):
 
 
 def taylor_figures(runs, out_dir):
-    """The final shapes, every viscosity side by side, one figure per resolution run with more than one."""
+    """The final shapes, every viscosity side by side, one figure per resolution run with more than one:
+    drawn anew where the cases' snapshots are on this machine (they are not committed), the committed
+    figure kept otherwise."""
     names = []
     for value in BY_NAME["taylor-bar-paper"].benchmark.values:
         shapes, starts, labels = [], [], []
@@ -99,10 +101,11 @@ def taylor_figures(runs, out_dir):
                 shapes.append(io.read_snapshot(snapshots[-1]))
                 starts.append(io.read_snapshot(snapshots[0])["x"])
                 labels.append(f"{viscosity}: {1e3 * case[0]['measures']['bar']['final_length']:.2f} mm long")
+        name = f"taylor-bar-{TAYLOR_RADIUS / float(value):.0f}-per-radius.png"
         if len(shapes) > 1:
-            name = f"taylor-bar-{TAYLOR_RADIUS / float(value):.0f}-per-radius.png"
             plot_final_shapes(shapes, labels, float(value), out_dir / name, body="bar", reference_x=starts,
                               title=f"Taylor bar at 80 µs, {TAYLOR_RADIUS / float(value):.1f} particles per radius")
+        if (out_dir / name).exists():
             names.append(name)
     return names
 

@@ -190,3 +190,17 @@ def test_frames_are_shaded_by_von_mises_stress_where_nothing_can_yield(tmp_path,
     assert drawn["shading"] == shading
     expected = np.sqrt(3) * np.arange(16) if shading == plot.VON_MISES else np.zeros(16)
     np.testing.assert_allclose(drawn["values"], expected)
+
+
+@pytest.mark.parametrize("shading", [plot.VON_MISES, plot.PLASTIC_STRAIN])
+def test_final_shapes_are_shaded_as_asked(tmp_path, monkeypatch, shading):
+    drawn = {}
+
+    def record(panels, dx, path, figsize, title, **options):
+        drawn["values"], drawn["shading"] = panels[-1][2], options["shading"]
+
+    monkeypatch.setattr(plot, "_draw_strain_panels", record)
+    plot.plot_final_shapes([_snapshot(5e6, 0.0)], ["end"], 0.01, tmp_path / "shapes.png", shading=shading)
+    assert drawn["shading"] == shading
+    expected = np.sqrt(3) * np.arange(16) if shading == plot.VON_MISES else np.zeros(16)
+    np.testing.assert_allclose(drawn["values"], expected)

@@ -306,8 +306,9 @@ def plot_sweep_strain_histories(rows, histories, body, param, path, title=""):
     plt.close(fig)
 
 
-def plot_final_shapes(snapshots, labels, dx, path, body=None, title="", reference_x=None):
-    """Final shapes side by side, shaded by plastic strain on one colour scale (like Figs. 4, 7, 9, 12).
+def plot_final_shapes(snapshots, labels, dx, path, body=None, title="", reference_x=None, shading=PLASTIC_STRAIN):
+    """Final shapes side by side, shaded by plastic strain on one colour scale (like Figs. 4, 7, 9, 12),
+    or with ``shading = VON_MISES`` by von Mises stress (a body that did not yield).
 
     ``body`` restricts each panel to one body (by name); each panel is centred on what it shows. In 3-D
     each panel is the mid-plane slice (:func:`mid_plane_slice`) of ``reference_x``, one (N, d) array of
@@ -320,11 +321,12 @@ def plot_final_shapes(snapshots, labels, dx, path, body=None, title="", referenc
         (snapshot,), slice_note = _slice_frames([snapshot], sliced_at, dx)
         names = [str(n) for n in snapshot["body_names"]]
         mask = np.ones(len(snapshot["x"]), bool) if body is None else snapshot["body"] == names.index(body)
-        shapes.append((snapshot["x"][mask], snapshot["body"][mask], snapshot["eps_p"][mask]))
+        values = von_mises_stress(snapshot["S"]) / 1e6 if shading == VON_MISES else snapshot["eps_p"]
+        shapes.append((snapshot["x"][mask], snapshot["body"][mask], values[mask]))
     half_span = max(float(np.ptp(x, axis=0).max()) for x, _, _ in shapes) / 2 + dx
     panels = []
     for (x, body_of, strain), label in zip(shapes, labels):
         centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
         limits = ((centre[0] - half_span, centre[0] + half_span), (centre[1] - half_span, centre[1] + half_span))
         panels.append((x, body_of, strain, limits, label))
-    _draw_strain_panels(panels, dx, path, (2.6 * len(panels) + 1.2, 3.4), title, note=slice_note)
+    _draw_strain_panels(panels, dx, path, (2.6 * len(panels) + 1.2, 3.4), title, note=slice_note, shading=shading)

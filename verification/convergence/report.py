@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from sphref.files import io
-from sphref.run.plot import plot_final_shapes
+from sphref.run.plot import VON_MISES, plot_final_shapes
 from verification.convergence.studies import SETUPS, STOPPED_BY_HAND
 from verification.record import markdown_table, new_figure, save_figure
 
@@ -194,7 +194,7 @@ def _figure_frames(runs, setup, out_dir):
         times = np.array([float(snapshot["time"]) for snapshot in snapshots])
         picked = sorted({int(np.abs(times - t).argmin()) for t in FRAMES_TIMES})
         plot_final_shapes([snapshots[k] for k in picked], [f"t = {1e3 * times[k]:.1f} ms" for k in picked],
-                          float(FRAMES_DX), out_dir / name, body="projectile",
+                          float(FRAMES_DX), out_dir / name, body="projectile", shading=VON_MISES,
                           title=f"Elastic limit, {FRAMES_SETUPS[setup.name]}, dx = {float(FRAMES_DX) * 1e3:g} mm: "
                                 "the projectile alone (white inside it: a gap between particles)")
     return name if (out_dir / name).exists() else None

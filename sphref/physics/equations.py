@@ -381,14 +381,35 @@ def acceleration(pairs, m, rho, sigma, P, Pi, g, artificial_stress_term=None):
     return dvdt if g is None else dvdt + g
 
 
-def artificial_viscosity_power(pairs, m, v_ab, Pi):
+def artificial_viscosity_pair_power(pairs, m, v_ab, Pi):
+    """The rate at which Pi_ab removes kinetic energy on each pair, (P,), >= 0:
+    m_a m_b Pi_ab v_ab . grad_a W_ab (:func:`artificial_viscosity_power` is their sum)."""
+    return m[pairs.i] * m[pairs.j] * Pi * np.einsum("kp,kp->p", v_ab, pairs.gradW_ab)
+
+
+def artificial_viscosity_power(pairs, m, v_ab, Pi, pair_power=None):
     """Rate at which the artificial viscosity removes kinetic energy (W per unit depth in 2-D), >= 0.
 
     .. math:: \\dot W_{visc} = \\sum_{pairs} m_a m_b \\Pi_{ab}\\, \\mathbf{v}_{ab}\\cdot\\nabla_a W_{ab}
 
-    This is minus the viscous part of d(kinetic energy)/dt implied by Eq. (6).
+    This is minus the viscous part of d(kinetic energy)/dt implied by Eq. (6). ``pair_power``, if given,
+    is :func:`artificial_viscosity_pair_power` of the same arguments, already computed.
     """
-    return float(np.sum(m[pairs.i] * m[pairs.j] * Pi * np.einsum("kp,kp->p", v_ab, pairs.gradW_ab)))
+    if pair_power is None:
+        pair_power = artificial_viscosity_pair_power(pairs, m, v_ab, Pi)
+    return float(np.sum(pair_power))
+
+
+def viscous_power_where(pairs, pair_power):
+    """Where Pi_ab's power is taken: per particle, half of each same-body pair's power to each member,
+    (n,) over the pairs' rows; and the power of the pairs between bodies, which belongs to neither body.
+    Summed over the particles and added to the second, it is :func:`artificial_viscosity_power`
+    to round-off."""
+    if pairs.same_body.all():
+        half, between = 0.5 * pair_power, 0.0
+    else:
+        half, between = np.where(pairs.same_body, 0.5 * pair_power, 0.0), float(np.sum(pair_power[~pairs.same_body]))
+    return pairs.sum_over_pairs(half, half), between
 
 
 def artificial_stress_power(pairs, m, v_ab, artificial_stress_term):

@@ -113,6 +113,9 @@ class Rates:
     viscous_power: float  # rate of kinetic energy removed by Pi_ab (>= 0)
     artificial_stress_power: float  # rate of work done on the particles by the artificial stress
     contact_pairs: np.ndarray  # (2, C) the particles of each pair of different bodies closer than 2h
+    viscous_power_inside: np.ndarray | None = None  # (N,) viscous_power's share of each particle, from the
+    # pairs inside its body (half of each pair's); None when there is no viscosity
+    viscous_power_between_bodies: float = 0.0  # the share of the pairs between bodies
     hourglass_power: float = 0.0  # rate of work done by the hourglass control of total-Lagrangian bodies
     L: np.ndarray | None = None  # (N, 3, 3) velocity gradient, the input of Eqs. (8)-(9)
     viscosity_switch: np.ndarray | None = None  # (N,) the limiter f of Pi_ab; None: the paper's Pi_ab, f = 1
@@ -150,6 +153,8 @@ class PairSums:
     viscous_power: float
     artificial_stress_power: float
     contact_pairs: np.ndarray  # (2, C), counted among the pairs' rows
+    viscous_power_inside: np.ndarray | None = None  # (n,) each row particle's share from pairs inside its body
+    viscous_power_between_bodies: float = 0.0
 
 
 def pair_sums(pairs, m, c0, h, v, rho, sigma, P, R, settings, times=NO_TIMING, switch=None, L=None,
@@ -183,7 +188,11 @@ def pair_sums(pairs, m, c0, h, v, rho, sigma, P, R, settings, times=NO_TIMING, s
         with times.part("velocity gradient"):
             L = equations.velocity_gradient(pairs, m, v_ab, rho)
     with times.part("energy ledger"):
-        viscous_power = 0.0 if Pi is None else equations.artificial_viscosity_power(pairs, m, v_ab, Pi)
+        viscous_power, viscous_power_inside, viscous_power_between_bodies = 0.0, None, 0.0
+        if Pi is not None:
+            pair_power = equations.artificial_viscosity_pair_power(pairs, m, v_ab, Pi)
+            viscous_power = equations.artificial_viscosity_power(pairs, m, v_ab, Pi, pair_power)
+            viscous_power_inside, viscous_power_between_bodies = equations.viscous_power_where(pairs, pair_power)
         artificial_stress_power = 0.0
         if artificial_stress_term is not None:
             artificial_stress_power = equations.artificial_stress_power(pairs, m, v_ab, artificial_stress_term)
@@ -192,7 +201,9 @@ def pair_sums(pairs, m, c0, h, v, rho, sigma, P, R, settings, times=NO_TIMING, s
             touching = ~pairs.same_body & pairs.interacting
             contact_pairs = np.stack([pairs.i[touching], pairs.j[touching]])
     return PairSums(dvdt=dvdt, drhodt=drhodt, L=L, viscous_power=viscous_power,
-                    artificial_stress_power=artificial_stress_power, contact_pairs=contact_pairs)
+                    artificial_stress_power=artificial_stress_power, contact_pairs=contact_pairs,
+                    viscous_power_inside=viscous_power_inside,
+                    viscous_power_between_bodies=viscous_power_between_bodies)
 
 
 def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMING):
@@ -247,7 +258,8 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMIN
             else:
                 switch = equations.VISCOSITY_SWITCHES[settings.viscosity_switch](L, p.c0, p.h)
     dvdt, drhodt, L = np.zeros((p.n, p.dim)), np.zeros(p.n), np.zeros((p.n, 3, 3))
-    viscous_power = artificial_stress_power = 0.0
+    viscous_power = artificial_stress_power = viscous_power_between_bodies = 0.0
+    viscous_power_inside = np.zeros(p.n) if settings.viscosity else None
     contact_pairs = []
     blocks = iter(blocks)
     for number in itertools.count():
@@ -264,6 +276,9 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMIN
         drhodt[r] += block.drhodt
         L[r] += block.L
         viscous_power += block.viscous_power
+        if block.viscous_power_inside is not None:
+            viscous_power_inside[r] += block.viscous_power_inside
+            viscous_power_between_bodies += block.viscous_power_between_bodies
         artificial_stress_power += block.artificial_stress_power
         contact_pairs.append(global_index(r, block.contact_pairs))
     if settings.gravity is not None:
@@ -276,6 +291,8 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMIN
             L = inside_kinematics.velocity_gradient_in(L, settings.reference.members)
             drhodt += inside.drhodt
             viscous_power += inside.viscous_power
+            if inside.viscous_power_inside is not None:
+                viscous_power_inside += inside.viscous_power_inside
             hourglass_power = inside.hourglass_power
     dvdt[p.fixed] = 0.0  # Sec. 3: the wall's end rows keep zero velocity
     with times.part("stress rate, Eqs. (7)-(9)"):
@@ -283,7 +300,8 @@ def evaluate_rates(particles, x, v, rho, S, settings, neighbours, times=NO_TIMIN
     return Rates(dvdt=dvdt, drhodt=drhodt, dSdt=dSdt, viscous_power=viscous_power,
                  artificial_stress_power=artificial_stress_power,
                  contact_pairs=np.concatenate(contact_pairs, axis=1) if contact_pairs else np.zeros((2, 0), dtype=int),
-                 hourglass_power=hourglass_power, L=L, viscosity_switch=switch, viscosity_gradient=viscosity_gradient)
+                 hourglass_power=hourglass_power, L=L, viscosity_switch=switch, viscosity_gradient=viscosity_gradient,
+                 viscous_power_inside=viscous_power_inside, viscous_power_between_bodies=viscous_power_between_bodies)
 
 
 @dataclass
@@ -295,6 +313,7 @@ class InsideRates:
     drhodt: np.ndarray  # (N,) -rho tr L on members, zero elsewhere
     viscous_power: float
     hourglass_power: float
+    viscous_power_inside: np.ndarray | None = None  # (N,) each member's share of viscous_power
 
 
 def total_lagrangian_rates(p, x, v, rho, sigma, settings, kinematics, switch=None):
@@ -306,6 +325,7 @@ def total_lagrangian_rates(p, x, v, rho, sigma, settings, kinematics, switch=Non
     P = total_lagrangian.first_piola_kirchhoff(sigma, kinematics.F_inverse, kinematics.J)
     dvdt = np.zeros_like(v)
     viscous_power = hourglass_power = 0.0
+    viscous_power_inside = np.zeros(p.n) if settings.viscosity else None
     for block in reference.blocks:
         r = block.rows
         pairs = block.current_pairs(x[r])
@@ -319,9 +339,12 @@ def total_lagrangian_rates(p, x, v, rho, sigma, settings, kinematics, switch=Non
                                                 None if switch is None else switch[r])
             viscous_term = Pi * pairs.gradW_ab
             dvdt[r] += pairs.sum_over_pairs(-m[pairs.j] * viscous_term, m[pairs.i] * viscous_term)
-            viscous_power += equations.artificial_viscosity_power(pairs, m, v_ab, Pi)
+            pair_power = equations.artificial_viscosity_pair_power(pairs, m, v_ab, Pi)
+            viscous_power += equations.artificial_viscosity_power(pairs, m, v_ab, Pi, pair_power)
+            viscous_power_inside[r] += equations.viscous_power_where(pairs, pair_power)[0]
     drhodt = np.where(reference.members, -rho * np.einsum("nkk->n", L), 0.0)
-    return InsideRates(dvdt=dvdt, L=L, drhodt=drhodt, viscous_power=viscous_power, hourglass_power=hourglass_power)
+    return InsideRates(dvdt=dvdt, L=L, drhodt=drhodt, viscous_power=viscous_power, hourglass_power=hourglass_power,
+                       viscous_power_inside=viscous_power_inside)
 
 
 def time_step(particles, rates, cfl):
@@ -356,6 +379,9 @@ class StepRecord:
     artificial_stress_work: float  # work done by the artificial stress, trapezoidal in time
     rates: Rates  # rates at the start of the step
     hourglass_work: float = 0.0  # work done by the hourglass control, trapezoidal in time
+    viscous_dissipation: np.ndarray | None = None  # (N,) viscous_work's share of each particle, from the pairs
+    # inside its body (Rates.viscous_power_inside, trapezoidal in time); None when there is no viscosity
+    viscous_work_between_bodies: float = 0.0  # viscous_work's share of the pairs between bodies
 
     @property
     def plastic_work(self):
@@ -415,5 +441,11 @@ def improved_euler_step(particles, settings, cfl, neighbours, max_dt=np.inf, tim
     viscous_work = 0.5 * dt * (k0.viscous_power + k1.viscous_power)
     artificial_stress_work = 0.5 * dt * (k0.artificial_stress_power + k1.artificial_stress_power)
     hourglass_work = 0.5 * dt * (k0.hourglass_power + k1.hourglass_power)
+    viscous_dissipation = None
+    if k0.viscous_power_inside is not None:
+        viscous_dissipation = 0.5 * dt * (k0.viscous_power_inside + k1.viscous_power_inside)
     return StepRecord(dt=dt, plastic_dissipation=plastic_dissipation, viscous_work=viscous_work,
-                      artificial_stress_work=artificial_stress_work, rates=k0, hourglass_work=hourglass_work)
+                      artificial_stress_work=artificial_stress_work, rates=k0, hourglass_work=hourglass_work,
+                      viscous_dissipation=viscous_dissipation,
+                      viscous_work_between_bodies=0.5 * dt * (k0.viscous_power_between_bodies
+                                                              + k1.viscous_power_between_bodies))

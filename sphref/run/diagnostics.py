@@ -39,19 +39,57 @@ def kinetic_energy(particles):
     return float(0.5 * np.sum(particles.m * np.einsum("nk,nk->n", particles.v, particles.v)))
 
 
-def elastic_energy(particles):
+def kinetic_energy_of(particles, mask):
+    """sum_a m_a |v_a|^2 / 2 over the particles in ``mask``."""
+    v = particles.v[mask]
+    return float(0.5 * np.sum(particles.m[mask] * np.einsum("nk,nk->n", v, v)))
+
+
+def elastic_energy(particles, mask=None):
     """Stored elastic energy of the linear equation of state (10) plus the deviatoric part.
 
     .. math:: E_{el} = \\sum_a m_a \\left[c_0^2 \\left(\\ln\\frac{\\rho_a}{\\rho_0} + \\frac{\\rho_0}{\\rho_a} - 1\\right)
               + \\frac{S_a : S_a}{4 G \\rho_a}\\right]
 
     The first term is int P / rho^2 d rho with P = c_0^2 (rho - rho_0); the second is the shear
-    strain energy S:S / (4G) per unit volume, times the particle volume m / rho.
+    strain energy S:S / (4G) per unit volume, times the particle volume m / rho. Over the particles
+    in ``mask`` if one is given, else over all.
     """
     p = particles
     volumetric = p.c0**2 * (np.log(p.rho / p.rho0) + p.rho0 / p.rho - 1.0)
     deviatoric = np.einsum("nij,nij->n", p.S, p.S) / (4.0 * p.G * p.rho)
-    return float(np.sum(p.m * (volumetric + deviatoric)))
+    per_particle = p.m * (volumetric + deviatoric)
+    return float(np.sum(per_particle if mask is None else per_particle[mask]))
+
+
+def vibration_energy(particles, mask):
+    """The energy the particles in ``mask`` hold beyond their rigid motion: their kinetic energy less
+    that of the rigid motion (translation with the centre of mass and rotation with the angular
+    velocity omega = I^-1 L about it), plus their elastic energy (:func:`elastic_energy`). A body held
+    by fixed particles has no rigid motion: all its kinetic energy counts.
+
+    After two elastic bodies have touched and parted, this is the energy left ringing in each; an
+    exact solution keeps it, and the artificial viscosity turns part of it into heat.
+    """
+    p = particles
+    m, x, v = p.m[mask], p.x[mask], p.v[mask]
+    if m.size == 0:
+        return 0.0
+    if p.fixed[mask].any():
+        return kinetic_energy_of(p, mask) + elastic_energy(p, mask)
+    r = x - m @ x / m.sum()
+    u = v - m @ v / m.sum()  # velocity relative to the centre of mass
+    relative_kinetic = 0.5 * float(np.sum(m * np.einsum("nk,nk->n", u, u)))
+    if p.dim == 2:
+        angular_momentum = float(np.sum(m * (r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0])))
+        inertia = float(np.sum(m * np.einsum("nk,nk->n", r, r)))
+        rotational = 0.5 * angular_momentum**2 / inertia if inertia > 0 else 0.0
+    else:
+        angular_momentum = np.sum(m[:, None] * np.cross(r, u), axis=0)
+        inertia = np.einsum("n,nk,nk->", m, r, r) * np.eye(3) - np.einsum("n,ni,nj->ij", m, r, r)
+        omega = np.linalg.lstsq(inertia, angular_momentum, rcond=None)[0]
+        rotational = 0.5 * float(angular_momentum @ omega)
+    return relative_kinetic - rotational + elastic_energy(p, mask)
 
 
 def in_contact(contact_pairs, body_id, body):

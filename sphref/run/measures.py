@@ -1,5 +1,5 @@
 """What a run measures for summary.json: the projectile's contact, rebound and restitution, and each body's
-plastic strain, dissipation, displacement, peak stress and final shape."""
+plastic strain, dissipation, displacement, peak stress, final shape and the energy left ringing in it."""
 
 import math
 
@@ -8,6 +8,8 @@ import numpy as np
 from sphref.physics.plasticity import von_mises_stress
 from sphref.run import diagnostics
 from sphref.run.observers import Observer
+
+BETWEEN_BODIES = "between bodies"  # Measures.viscous: the work of Pi_ab on the pairs of different bodies
 
 
 class Contact(Observer):
@@ -91,6 +93,13 @@ class Measures(Observer):
     left out. For a body that starts moving, its final shape as a Taylor test measures it
     (:func:`sphref.run.diagnostics.length_and_radius`): its length along the direction it moved in at the
     start, and its largest radius about the line along that direction through its starting centre of mass.
+
+    Where the artificial viscosity's work (``energy.viscous_work``) is done: per body, on the pairs
+    inside it, its clamp particles included (``viscous_dissipation``), and, beside the measures, on the
+    pairs between bodies (``viscous_work_between_bodies``); the three add up to ``viscous_work``. And
+    what the body holds at the end beyond its rigid motion (``vibration_energy``,
+    :func:`sphref.run.diagnostics.vibration_energy`): after two elastic bodies have parted, the energy
+    left ringing in them, which the continuum keeps and Pi_ab turns into heat.
     """
 
     def __init__(self, particles):
@@ -106,16 +115,19 @@ class Measures(Observer):
         self.names = particles.body_names
         self.free = {name: particles.body_mask(name) & ~particles.fixed for name in self.names}
         self.dissipated = dict.fromkeys(self.names, 0.0)
+        self.whole = {name: particles.body_mask(name) for name in self.names}
+        self.viscous = dict.fromkeys(self.names, 0.0) | {BETWEEN_BODIES: 0.0}
         self.peak_displacement = dict.fromkeys(self.names, 0.0)
         self.peak_von_mises = np.zeros(particles.n)
 
     def state(self):
         return {"dissipated": self.dissipated, "peak_displacement": self.peak_displacement,
-                "peak_von_mises": self.peak_von_mises}
+                "peak_von_mises": self.peak_von_mises, "viscous": self.viscous}
 
     def restore(self, state):
         self.dissipated, self.peak_displacement = state["dissipated"], state["peak_displacement"]
         self.peak_von_mises = state["peak_von_mises"].copy()
+        self.viscous = state.get("viscous")  # None: the run was started by a sphref that did not book it
 
     def after_step(self, run):
         p = run.particles
@@ -124,6 +136,11 @@ class Measures(Observer):
         for name, free in self.free.items():
             self.dissipated[name] += float(run.record.plastic_dissipation[free].sum())
             self.peak_displacement[name] = max(self.peak_displacement[name], float(displacement[free].max(initial=0.0)))
+        record = run.record
+        if self.viscous is not None and record.viscous_dissipation is not None:
+            for name, whole in self.whole.items():
+                self.viscous[name] += float(record.viscous_dissipation[whole].sum())
+            self.viscous[BETWEEN_BODIES] += record.viscous_work_between_bodies
 
     def summary(self, run):
         p = run.particles
@@ -140,6 +157,8 @@ class Measures(Observer):
                 "peak_von_mises_stress_exceeded_by_1_percent": diagnostics.exceeded_by_mass_fraction(peak_stress, m, 0.01),
                 "peak_von_mises_stress_exceeded_by_5_percent": diagnostics.exceeded_by_mass_fraction(peak_stress, m, 0.05),
                 "final_length": None, "mushroom_radius": None,
+                "viscous_dissipation": None if self.viscous is None else self.viscous[name],
+                "vibration_energy": diagnostics.vibration_energy(p, self.whole[name]),
             }
             if name in self.impact_axis:
                 centre, direction = self.impact_axis[name]
@@ -147,4 +166,5 @@ class Measures(Observer):
                     p.x[free], centre, direction, p.dx)
         max_strain = {name: diagnostics.max_plastic_strain(p, p.body_mask(name)) for name in self.names}
         return {"max_plastic_strain": {"overall": float(p.eps_p.max(initial=0.0))} | max_strain,
-                "measures": measures}
+                "measures": measures,
+                "viscous_work_between_bodies": None if self.viscous is None else self.viscous[BETWEEN_BODIES]}

@@ -10,7 +10,8 @@ cases with the paper's updated-Lagrangian wall, the evidence for that default; t
 repeat the elastic limit and the Sec. 4 projectile with Balsara's switch on the artificial viscosity. The
 setups without a viscosity in their name name the paper's (sphref's default); those ending in
 "-reconstructed" repeat the four main setups with the reconstructed viscosity (the Sec. 5 wall and the
-500 m/s impact at 20, 10 and 5 mm only).
+500 m/s impact at 20, 10 and 5 mm only), and those ending in "-reconstructed-h2" repeat these with the
+smoothing length h = 2 dx instead of the 2-D default 1.5 dx.
 """
 
 from dataclasses import dataclass, field
@@ -26,6 +27,7 @@ PAPER_WALL = ['bodies.wall.formulation="updated-lagrangian"']
 BALSARA = 'simulation.viscosity="balsara"'  # the paper's Pi_ab limited by Balsara's switch (docs/modelling.md, decision 22)
 RECONSTRUCTED = 'simulation.viscosity="reconstructed"'  # Pi_ab of the reconstructed approach rate (decisions 23-24)
 PAPER = 'simulation.viscosity="paper"'  # Cleary's constant Pi_ab, sphref's default, named
+WIDER_KERNEL = "simulation.h_over_dx=2.0"  # nearest lattice neighbours at q = 0.5, clear of the tensile range (decision 25)
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,14 @@ SETUPS = [
           "plastic-wall", [*PLASTIC_WALL, RECONSTRUCTED], ("0.005", "0.01", "0.02")),
     Setup("impact-500-reconstructed", "Elastic limit at 500 m/s, first 3 ms, the reconstructed viscosity",
           "plastic-projectile", [*IMPACT_500, RECONSTRUCTED], ("0.005", "0.01", "0.02")),
+    Setup("elastic-limit-reconstructed-h2", "Elastic limit, the reconstructed viscosity, h = 2 dx",
+          "plastic-projectile", [*ELASTIC_LIMIT, RECONSTRUCTED, WIDER_KERNEL]),
+    Setup("plastic-projectile-reconstructed-h2", "Sec. 4, Y = 5 MPa, the reconstructed viscosity, h = 2 dx",
+          "plastic-projectile", [*PLASTIC_PROJECTILE, RECONSTRUCTED, WIDER_KERNEL]),
+    Setup("plastic-wall-reconstructed-h2", "Sec. 5, Y = 2e8 Pa, the reconstructed viscosity, h = 2 dx",
+          "plastic-wall", [*PLASTIC_WALL, RECONSTRUCTED, WIDER_KERNEL], ("0.005", "0.01", "0.02")),
+    Setup("impact-500-reconstructed-h2", "Elastic limit at 500 m/s, first 3 ms, the reconstructed viscosity, h = 2 dx",
+          "plastic-projectile", [*IMPACT_500, RECONSTRUCTED, WIDER_KERNEL], ("0.005", "0.01", "0.02")),
 ]
 
 BY_NAME = {setup.name: setup for setup in SETUPS}

@@ -65,6 +65,12 @@ def measures(summary):
         "plastic work / initial energy": energy["plastic_work"] / initial,
         "energy residual / initial energy": energy["residual_fraction"],
     }
+    if summary.get("viscous_work_between_bodies") is not None:  # booked by cases run since it was
+        values |= {f"viscous work inside the {name} / initial energy": m["viscous_dissipation"] / initial
+                   for name, m in summary["measures"].items()}
+        values["viscous work between bodies / initial energy"] = summary["viscous_work_between_bodies"] / initial
+        values["vibration energy at the end / initial energy"] = sum(
+            m["vibration_energy"] for m in summary["measures"].values()) / initial
     if plastic:
         m = summary["measures"][plastic]
         values |= {

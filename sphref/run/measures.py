@@ -9,8 +9,6 @@ from sphref.physics.plasticity import von_mises_stress
 from sphref.run import diagnostics
 from sphref.run.observers import Observer
 
-BETWEEN_BODIES = "between bodies"  # Measures.viscous: the work of Pi_ab on the pairs of different bodies
-
 
 class Contact(Observer):
     """Contact of the projectile with the other bodies, its separation, rebound and restitution.
@@ -116,18 +114,20 @@ class Measures(Observer):
         self.free = {name: particles.body_mask(name) & ~particles.fixed for name in self.names}
         self.dissipated = dict.fromkeys(self.names, 0.0)
         self.whole = {name: particles.body_mask(name) for name in self.names}
-        self.viscous = dict.fromkeys(self.names, 0.0) | {BETWEEN_BODIES: 0.0}
+        self.viscous = dict.fromkeys(self.names, 0.0)  # Pi_ab's work on the pairs inside each body
+        self.viscous_between = 0.0  # and on the pairs between bodies
         self.peak_displacement = dict.fromkeys(self.names, 0.0)
         self.peak_von_mises = np.zeros(particles.n)
 
     def state(self):
         return {"dissipated": self.dissipated, "peak_displacement": self.peak_displacement,
-                "peak_von_mises": self.peak_von_mises, "viscous": self.viscous}
+                "peak_von_mises": self.peak_von_mises, "viscous": self.viscous, "viscous_between": self.viscous_between}
 
     def restore(self, state):
         self.dissipated, self.peak_displacement = state["dissipated"], state["peak_displacement"]
         self.peak_von_mises = state["peak_von_mises"].copy()
-        self.viscous = state.get("viscous")  # None: the run was started by a sphref that did not book it
+        # None: the run was started by a sphref that did not book them
+        self.viscous, self.viscous_between = state.get("viscous"), state.get("viscous_between")
 
     def after_step(self, run):
         p = run.particles
@@ -140,7 +140,7 @@ class Measures(Observer):
         if self.viscous is not None and record.viscous_dissipation is not None:
             for name, whole in self.whole.items():
                 self.viscous[name] += float(record.viscous_dissipation[whole].sum())
-            self.viscous[BETWEEN_BODIES] += record.viscous_work_between_bodies
+            self.viscous_between += record.viscous_work_between_bodies
 
     def summary(self, run):
         p = run.particles
@@ -167,4 +167,4 @@ class Measures(Observer):
         max_strain = {name: diagnostics.max_plastic_strain(p, p.body_mask(name)) for name in self.names}
         return {"max_plastic_strain": {"overall": float(p.eps_p.max(initial=0.0))} | max_strain,
                 "measures": measures,
-                "viscous_work_between_bodies": None if self.viscous is None else self.viscous[BETWEEN_BODIES]}
+                "viscous_work_between_bodies": self.viscous_between}

@@ -65,12 +65,15 @@ def measures(summary):
         "plastic work / initial energy": energy["plastic_work"] / initial,
         "energy residual / initial energy": energy["residual_fraction"],
     }
-    if summary.get("viscous_work_between_bodies") is not None:  # booked by cases run since it was
-        values |= {f"viscous work inside the {name} / initial energy": m["viscous_dissipation"] / initial
+    if "viscous_work_between_bodies" in summary:  # booked by cases run since it was; None where not finite
+        def share(value):
+            return None if value is None else value / initial
+
+        values |= {f"viscous work inside the {name} / initial energy": share(m["viscous_dissipation"])
                    for name, m in summary["measures"].items()}
-        values["viscous work between bodies / initial energy"] = summary["viscous_work_between_bodies"] / initial
-        values["vibration energy at the end / initial energy"] = sum(
-            m["vibration_energy"] for m in summary["measures"].values()) / initial
+        values["viscous work between bodies / initial energy"] = share(summary["viscous_work_between_bodies"])
+        ringing = [m["vibration_energy"] for m in summary["measures"].values()]
+        values["vibration energy at the end / initial energy"] = None if None in ringing else share(sum(ringing))
     if plastic:
         m = summary["measures"][plastic]
         values |= {
@@ -101,7 +104,11 @@ class Convergence:
 
 
 def richardson(values):
-    """Observed order and extrapolation from values ordered coarsest to finest (None entries skipped)."""
+    """Observed order and extrapolation from values ordered coarsest to finest; missing coarsest values
+    (None: a case with no value, or one that blew up) are left out, a gap between finer ones is not."""
+    values = list(values)
+    while values and values[0] is None:
+        values.pop(0)
     finite = [v for v in values if v is not None and math.isfinite(v)]
     if len(finite) < 2 or len(finite) != len(values):
         return Convergence(None, None, None, None, "a resolution is missing or has no value")
@@ -284,15 +291,17 @@ def write_report(runs, out_dir):
             lines += [f"Still to run: dx = {', '.join(missing)} m.", ""]
             lines += [f"dx = {value} m was {STOPPED_BY_HAND[setup.name, value]}" for value in missing
                       if (setup.name, value) in STOPPED_BY_HAND] + [""]
-        per_case = [measures(case.summary) for case in cases]
+        # a case stopped by the health checks, or failed, has no measures: its numbers are the blow-up's
+        per_case = [measures(case.summary) if case.summary["status"] == "completed" else {} for case in cases]
         names = list(dict.fromkeys(name for values in per_case for name in values))
         table = {}
         for name in names:
             values = [values.get(name) for values in per_case]
-            if all(v == 0.0 for v in values):
+            if all(v is None or v == 0.0 for v in values):
                 continue  # e.g. the plastic work of an elastic run
             table[name] = (values, richardson(values))
         header = ["measure", *[f"dx = {case.dx * 1e3:g} mm" + ("" if all(case.summary["intact"].values()) else " (broken)")
+                               + ("" if case.summary["status"] == "completed" else f" ({case.summary['status']})")
                                for case in cases], "order", "extrapolated",
                   "error estimate", "note"]
         rows = [[name, *[_fmt(v) for v in values], _fmt(result.order, 3), _fmt(result.extrapolated),

@@ -77,19 +77,21 @@ def vibration_energy(particles, mask):
         return 0.0
     if p.fixed[mask].any():
         return kinetic_energy_of(p, mask) + elastic_energy(p, mask)
-    r = x - m @ x / m.sum()
-    u = v - m @ v / m.sum()  # velocity relative to the centre of mass
-    relative_kinetic = 0.5 * float(np.sum(m * np.einsum("nk,nk->n", u, u)))
-    if p.dim == 2:
-        angular_momentum = float(np.sum(m * (r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0])))
-        inertia = float(np.sum(m * np.einsum("nk,nk->n", r, r)))
-        rotational = 0.5 * angular_momentum**2 / inertia if inertia > 0 else 0.0
-    else:
-        angular_momentum = np.sum(m[:, None] * np.cross(r, u), axis=0)
-        inertia = np.einsum("n,nk,nk->", m, r, r) * np.eye(3) - np.einsum("n,ni,nj->ij", m, r, r)
-        omega = np.linalg.lstsq(inertia, angular_momentum, rcond=None)[0]
-        rotational = 0.5 * float(angular_momentum @ omega)
-    return relative_kinetic - rotational + elastic_energy(p, mask)
+    with np.errstate(over="ignore", invalid="ignore"):  # numpy scalars: an overflow gives inf, not an exception
+        r = x - m @ x / m.sum()
+        u = v - m @ v / m.sum()  # velocity relative to the centre of mass
+        relative_kinetic = 0.5 * np.sum(m * np.einsum("nk,nk->n", u, u))
+        if p.dim == 2:
+            angular_momentum = np.sum(m * (r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]))
+            inertia = np.sum(m * np.einsum("nk,nk->n", r, r))
+            rotational = 0.5 * angular_momentum**2 / inertia if inertia > 0 else 0.0
+        else:
+            angular_momentum = np.sum(m[:, None] * np.cross(r, u), axis=0)
+            inertia = np.einsum("n,nk,nk->", m, r, r) * np.eye(3) - np.einsum("n,ni,nj->ij", m, r, r)
+            omega = (np.linalg.lstsq(inertia, angular_momentum, rcond=None)[0] if np.all(np.isfinite(inertia))
+                     else np.full(3, np.nan))  # a run that blew up: summary.json shows null
+            rotational = 0.5 * angular_momentum @ omega
+        return float(relative_kinetic - rotational) + elastic_energy(p, mask)
 
 
 def in_contact(contact_pairs, body_id, body):

@@ -34,15 +34,10 @@ def max_plastic_strain(particles, mask):
     return float(particles.eps_p[mask].max(initial=0.0))
 
 
-def kinetic_energy(particles):
-    """sum_a m_a |v_a|^2 / 2."""
-    return float(0.5 * np.sum(particles.m * np.einsum("nk,nk->n", particles.v, particles.v)))
-
-
-def kinetic_energy_of(particles, mask):
-    """sum_a m_a |v_a|^2 / 2 over the particles in ``mask``."""
-    v = particles.v[mask]
-    return float(0.5 * np.sum(particles.m[mask] * np.einsum("nk,nk->n", v, v)))
+def kinetic_energy(particles, mask=None):
+    """sum_a m_a |v_a|^2 / 2, over the particles in ``mask`` if one is given, else over all."""
+    m, v = (particles.m, particles.v) if mask is None else (particles.m[mask], particles.v[mask])
+    return float(0.5 * np.sum(m * np.einsum("nk,nk->n", v, v)))
 
 
 def elastic_energy(particles, mask=None):
@@ -76,7 +71,7 @@ def vibration_energy(particles, mask):
     if m.size == 0:
         return 0.0
     if p.fixed[mask].any():
-        return kinetic_energy_of(p, mask) + elastic_energy(p, mask)
+        return kinetic_energy(p, mask) + elastic_energy(p, mask)
     with np.errstate(over="ignore", invalid="ignore"):  # numpy scalars: an overflow gives inf, not an exception
         r = x - m @ x / m.sum()
         u = v - m @ v / m.sum()  # velocity relative to the centre of mass

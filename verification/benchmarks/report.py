@@ -3,6 +3,7 @@ for all of them. Every number is computed here from the finished runs in results
 """
 
 import json
+import math
 from pathlib import Path
 
 from sphref.files import io
@@ -134,6 +135,40 @@ def elastic_section(runs):
     return lines + [""]
 
 
+def rigid_wall_section(runs):
+    lines = ["## The elastic projectile on a rigid wall (`elastic-rigid-wall`)", "",
+             "The Sec. 4 projectile, elastic, strikes a rigid frictionless wall (its mirror image) at 10 m/s, touching "
+             "at t = 0, and is run until it has been out of contact for 1 ms. At this speed the model is linear and "
+             "has no dissipation of its own, so the viscous work is numerical and should vanish under refinement; "
+             "what the body keeps beyond its rebound is the energy left ringing in it. The order is that of the "
+             "viscous share against zero over each halving of dx, log2(share(2 dx) / share(dx)). Unlike the "
+             "Sec. 4 scene's, this loss has no wall to be shared with: it is the projectile's alone (each body's "
+             "own pairs) and the contact's (the pairs across the plane).", ""]
+    table = []
+    for viscosity in VISCOSITIES:
+        cases = sorted(finished_cases(runs, BY_NAME[f"elastic-rigid-wall-{viscosity}"]).items(), reverse=True)
+        previous = None
+        for dx, (summary, _, _) in cases:
+            initial = summary["energy"]["initial"]
+            shares = energy_shares(summary)
+            inside = sum(m["viscous_dissipation"] for m in summary["measures"].values()) / initial
+            ringing = sum(m["vibration_energy"] for m in summary["measures"].values()) / initial
+            order = "–" if previous is None else f"{math.log2(previous / shares['viscous_work']):.2f}"
+            previous = shares["viscous_work"]
+            table.append([viscosity, 1e3 * dx, summary.get("coefficient_of_restitution"),
+                          f"{100 * shares['viscous_work']:.1f} %", order, f"{100 * inside:.1f} %",
+                          f"{100 * summary['viscous_work_between_bodies'] / initial:.1f} %", f"{100 * ringing:.1f} %",
+                          f"{100 * shares['artificial_stress_work']:+.1f} %", f"{100 * shares['residual']:+.2f} %",
+                          all(summary["intact"].values()), summary["wall_time_s"]])
+    if not table:
+        return lines + ["No case has finished yet.", ""]
+    lines.append(markdown_table(["viscosity", "dx (mm)", "COR", "viscous work", "order", "inside the bodies",
+                                 "between them", "left ringing", "artificial-stress work", "ledger residual", "intact",
+                                 "wall time (s)"], table,
+                                [None, ".1f", ".4f", None, None, None, None, None, None, None, None, ".0f"]))
+    return lines + [""]
+
+
 def rings_section(runs):
     lines = ["## Gray et al. (2001)'s colliding rings (`rings`)", "",
              "Two rubber rings meet head on at 0.059 c₀ each. Gray, Monaghan & Swift (2001) use the case to show "
@@ -172,7 +207,7 @@ def write_report(runs, out_dir):
              "setting for every benchmark: a benchmark that needed a coefficient of its own would be a finding, not a "
              "setting.", ""]
     taylor, _ = taylor_section(runs, out_dir)
-    lines += taylor + elastic_section(runs) + rings_section(runs)
+    lines += taylor + elastic_section(runs) + rigid_wall_section(runs) + rings_section(runs)
     missing = [f"{setup.name} {value}" for setup in SETUPS for value in setup.values
                if float(value) not in finished_cases(runs, setup)]
     if missing:

@@ -6,6 +6,9 @@
 - ``elastic-impact``: the elastic limit of the paper's Sec. 4 scene (Y = 1e12 Pa) at 20, 10 and 5 mm,
   where the energy the numerics take out of two elastic bodies that touch and part is measured
   against zero;
+- ``elastic-rigid-wall``: the same elastic projectile on a rigid frictionless wall at 10 m/s
+  (``scenes/elastic-rigid-wall.toml``, the wall as the projectile's mirror image) at 10, 5 and 2.5 mm:
+  the numerical loss with the wall's compliance and clamps taken away, against zero;
 - ``rings``: Gray, Monaghan & Swift (2001)'s colliding rubber rings (built-in scene ``rings``).
 
 Every benchmark runs once with each viscosity of :data:`VISCOSITIES`, the same setting for all of
@@ -13,18 +16,20 @@ them: a benchmark that needed a coefficient of its own would be a finding, not a
 """
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 VISCOSITIES = ("paper", "balsara", "reconstructed")
 TAYLOR_ROWS = (81, 51, 30)  # rows along the bar: about 8, 5 and 3 particles per radius; finest first
 PAPER_TAYLOR_ROWS = (51, 30)  # the paper's viscosity is not run at 8 per radius: two hours on a shared 2-core machine
 TAYLOR_LENGTH = 0.0324  # m
+SCENES = Path(__file__).parent / "scenes"  # the benchmarks' own scenes, not built into sphref
 
 
 @dataclass(frozen=True)
 class Benchmark:
     name: str  # directory name under results/, followed by the viscosity
     title: str
-    scene: str  # built-in scene
+    scene: str  # built-in scene, or the path of a scene file
     param: str  # the swept key
     values: tuple  # its values, as on the command line
     overrides: list = field(default_factory=list)
@@ -39,6 +44,8 @@ BENCHMARKS = [
               "simulation.resolution", ("0.005", "0.01", "0.02"),
               ["materials.projectile.yield_stress=1e12", "simulation.end_time=0.02",
                "simulation.stop_when_separated=true"]),
+    Benchmark("elastic-rigid-wall", "Elastic projectile on a rigid frictionless wall at 10 m/s",
+              str(SCENES / "elastic-rigid-wall.toml"), "simulation.resolution", ("0.0025", "0.005", "0.01")),
     Benchmark("rings", "Gray et al. (2001) colliding rings", "rings", "simulation.resolution", ("0.0005",)),
 ]
 

@@ -175,7 +175,7 @@ def test_an_interrupted_run_resumes_bit_for_bit(in_tmp, capsys):
     assert len(snapshots[0]) == len(snapshots[1]) == 21
     for a, b in zip(*snapshots):
         first, second = io.read_snapshot(a), io.read_snapshot(b)
-        for field in io.SNAPSHOT_FIELDS:
+        for field in (*io.SNAPSHOT_FIELDS, "viscous_dissipation"):
             np.testing.assert_array_equal(first[field], second[field])
     # a run that has ended by itself is not resumed again
     assert cli.main(["run", "--resume", "cut", "--quiet"]) == 2
@@ -200,8 +200,14 @@ def test_every_observer_state_survives_a_snapshot(tmp_path):
     history = records.History(p, tmp_path, 1e-4, resuming=True)
     integrity = health.Integrity(p, 1e-3)
     fresh = [measures.Contact(p, scene.simulation), history, integrity, Health(p, scene.simulation, history, integrity),
-             measures.Measures(p), progress.StepStatistics(), records.Snapshots(tmp_path, 1e-3, dict, settings=None)]
+             measures.Measures(p), progress.StepStatistics(),
+             records.Snapshots(tmp_path, 1e-3, dict, settings=None, observer_fields=dict)]
+    snapshot = io.read_snapshot(last)
     for observer in fresh:
+        observer.restore_fields(snapshot)
+        for name, array in observer.snapshot_fields().items():  # the per-particle maps a snapshot holds
+            np.testing.assert_array_equal(array, snapshot[name])
+            assert array.any(), name
         saved = stored["observers"][type(observer).__name__]
         assert saved, type(observer).__name__  # each has something to keep
         observer.restore(saved)

@@ -97,6 +97,7 @@ def test_each_vtu_holds_its_snapshot(run_with_vtk):
         np.testing.assert_array_equal(data["plastic_strain"], snapshot["eps_p"])
         np.testing.assert_array_equal(data["body"], snapshot["body"])
         np.testing.assert_array_equal(data["fixed"], snapshot["fixed"])
+        np.testing.assert_array_equal(data["viscous_dissipation"], snapshot["viscous_dissipation"])
         # Eq. (10) with c0^2 = K / rho0; sigma_vm = sqrt(3/2 S:S)
         np.testing.assert_allclose(data["pressure"], K * (snapshot["rho"] / RHO0 - 1.0), rtol=1e-12, atol=1e-3)
         np.testing.assert_allclose(data["von_mises_stress"], np.sqrt(1.5 * (snapshot["S"] ** 2).sum(axis=(1, 2))),
@@ -106,6 +107,7 @@ def test_each_vtu_holds_its_snapshot(run_with_vtk):
         np.testing.assert_array_equal(data["yield_stress"][~elastic], snapshot["sigma_y"][~elastic])
     # the comparisons above mean something: by the last snapshot the bodies are stressed and yielding
     assert np.abs(snapshot["S"]).max() > 1e6 and snapshot["eps_p"].max() > 0 and snapshot["fixed"].any()
+    assert snapshot["viscous_dissipation"].max() > 0
 
 
 def test_export_writes_the_same_files_as_run_vtk(run_with_vtk, tmp_path, capsys):

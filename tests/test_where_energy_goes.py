@@ -1,11 +1,13 @@
 """Where the energy of a run goes, per body (summary.json): the artificial viscosity's work on the pairs
-inside each body and on the pairs between bodies, which add up to the ledger's viscous work, and the
-energy each body holds beyond its rigid motion (``vibration_energy``)."""
+inside each body and on the pairs between bodies, which add up to the ledger's viscous work (and, in every
+snapshot, the first particle by particle), and the energy each body holds beyond its rigid motion
+(``vibration_energy``)."""
 
 import numpy as np
 import pytest
 
 from helpers import COARSE, DX, build_cloud, lattice, rates_of
+from sphref.files import io
 from sphref.run import diagnostics, simulation
 from sphref.scenes.scene_file import load_scene
 
@@ -19,6 +21,16 @@ def test_the_viscous_work_inside_each_body_and_between_them_adds_up_to_the_ledge
     between, total = summary["viscous_work_between_bodies"], summary["energy"]["viscous_work"]
     assert sum(inside.values()) + between == pytest.approx(total, rel=1e-12)
     assert min(inside["wall"], inside["projectile"], between) > 0.01 * total  # each part is booked where it is done
+
+
+def test_every_snapshot_maps_the_viscous_work_inside_the_bodies_particle_by_particle(tmp_path):
+    summary = simulation.run(load_scene("plastic-projectile", IMPACT), out_dir=tmp_path).summary
+    first, *_, last = (io.read_snapshot(path) for path in io.list_snapshots(tmp_path / "snapshots"))
+    assert not first["viscous_dissipation"].any()  # nothing done at t = 0
+    for number, name in enumerate(last["body_names"]):
+        booked = last["viscous_dissipation"][last["body"] == number]
+        assert booked.sum() == pytest.approx(summary["measures"][str(name)]["viscous_dissipation"], rel=1e-9)
+        assert (booked > 0).mean() > 0.5  # a map: shared out over the body's particles, not lumped
 
 
 def test_a_pair_of_two_bodies_books_its_viscous_power_between_them_and_a_pair_inside_one_to_its_particles():

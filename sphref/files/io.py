@@ -71,16 +71,18 @@ def load_npz(path):
         raise ValueError(f"'{path}' is not a readable .npz file ({error})") from None
 
 
-def write_snapshot(path, particles, time, step, run_state=None, state_arrays=None):
+def write_snapshot(path, particles, time, step, run_state=None, state_arrays=None, observer_fields=None):
     """Save the particle state at ``time`` as an .npz readable with ``allow_pickle=False``.
 
     ``run_state`` (optional) is what a resume needs besides the particles: nested dicts of JSON values
     and NumPy arrays, stored as one JSON text ``run_state`` with its arrays beside it.
     ``state_arrays`` (optional) are the fields of a state file (:func:`sphref.answer_key.state.state_arrays`),
-    which make the snapshot one (docs/oracle.md).
+    which make the snapshot one (docs/oracle.md). ``observer_fields`` (optional) are per-particle arrays
+    that what watches the run keeps (``viscous_dissipation``, say: :class:`sphref.run.measures.Measures`).
     """
     arrays = {name: getattr(particles, name) for name in SNAPSHOT_FIELDS}
     arrays |= {"time": time, "step": step, "body_names": np.array(particles.body_names)} | (state_arrays or {})
+    arrays |= observer_fields or {}
     if run_state is not None:
         resume_arrays = {}
         arrays["run_state"] = np.array(json.dumps(_arrays_out(run_state, "run_state", resume_arrays)))

@@ -94,7 +94,10 @@ class Measures(Observer):
 
     Where the artificial viscosity's work (``energy.viscous_work``) is done: per body, on the pairs
     inside it, its clamp particles included (``viscous_dissipation``), and, beside the measures, on the
-    pairs between bodies (``viscous_work_between_bodies``); the three add up to ``viscous_work``. And
+    pairs between bodies (``viscous_work_between_bodies``); the three add up to ``viscous_work``. Every
+    snapshot maps the first by particle (``viscous_dissipation``, J: each particle's half of the work on
+    the pairs inside its body, from the start), so that where and when the numerics take energy can be
+    seen, and differences of two snapshots give it over an interval. And
     what the body holds at the end beyond its rigid motion (``vibration_energy``,
     :func:`sphref.run.diagnostics.vibration_energy`): after two elastic bodies have parted, the energy
     left ringing in them, which the continuum keeps and Pi_ab turns into heat.
@@ -116,6 +119,7 @@ class Measures(Observer):
         self.whole = {name: particles.body_mask(name) for name in self.names}
         self.viscous = dict.fromkeys(self.names, 0.0)  # Pi_ab's work on the pairs inside each body
         self.viscous_between = 0.0  # and on the pairs between bodies
+        self.viscous_of_particle = np.zeros(particles.n)  # each particle's share of the pairs inside its body
         self.peak_displacement = dict.fromkeys(self.names, 0.0)
         self.peak_von_mises = np.zeros(particles.n)
 
@@ -141,6 +145,16 @@ class Measures(Observer):
             for name, whole in self.whole.items():
                 self.viscous[name] += float(record.viscous_dissipation[whole].sum())
             self.viscous_between += record.viscous_work_between_bodies
+        if self.viscous_of_particle is not None and record.viscous_dissipation is not None:
+            self.viscous_of_particle += record.viscous_dissipation
+
+    def snapshot_fields(self):
+        return {} if self.viscous_of_particle is None else {"viscous_dissipation": self.viscous_of_particle}
+
+    def restore_fields(self, snapshot):
+        # absent from a snapshot of a sphref that did not book it: the map is then not continued
+        booked = snapshot.get("viscous_dissipation")
+        self.viscous_of_particle = None if booked is None else booked.copy()
 
     def summary(self, run):
         p = run.particles

@@ -76,6 +76,13 @@ class Observer:
     def restore(self, state):
         pass
 
+    def snapshot_fields(self):
+        """Per-particle arrays, by name, that every snapshot holds beside the particles' own fields."""
+        return {}
+
+    def restore_fields(self, snapshot):
+        """Take back this observer's :meth:`snapshot_fields` from the arrays of the snapshot a run resumes from."""
+
 
 class Periodic(Observer):
     """An observer that acts at t = 0, interval, 2 interval, ... (each at the first step at or after it)."""

@@ -77,18 +77,20 @@ class Snapshots(Periodic):
     a state file (:mod:`sphref.answer_key.state`) of the run's ``settings``. It must be the last observer, so
     that the state it stores is that after every other has seen the step."""
 
-    def __init__(self, out_dir, interval, run_state, settings):
+    def __init__(self, out_dir, interval, run_state, settings, observer_fields):
         super().__init__(interval)
         self.directory = out_dir / "snapshots" if out_dir else None
         self.run_state = run_state
         self.settings = settings
+        self.observer_fields = observer_fields  # () -> the other observers' snapshot_fields, merged
         self.count = 0
 
     def act(self, run):
         self.count += 1
         if self.directory:
             io.write_snapshot(io.snapshot_path(self.directory, self.count - 1), run.particles, run.t, run.step,
-                              run_state=self.run_state(), state_arrays=state_arrays(run.particles, self.settings))
+                              run_state=self.run_state(), state_arrays=state_arrays(run.particles, self.settings),
+                              observer_fields=self.observer_fields())
 
     def state(self):
         return super().state() | {"count": self.count}

@@ -88,7 +88,9 @@ def run(scene, out_dir=None, progress=False, interruptible=False, resume=False, 
     watching = [*([interruption] if interruption else []), FiniteState(), *([contact] if contact else []),
                 history, integrity, Health(p, sim, history, integrity), Measures(p),
                 StepStatistics(), timing, ProgressBar(sim.end_time, progress),
-                Snapshots(out_dir, sim.snapshot_interval, run_state, settings)]  # last: it stores the others' state
+                Snapshots(out_dir, sim.snapshot_interval, run_state, settings,
+                          lambda: {name: array for o in watching for name, array in o.snapshot_fields().items()})]
+    # Snapshots is last: it stores the others' state
     if resume:
         _restore(resumable(out_dir), state, neighbours, watching)
     started = []  # each finished however the run ends, so that the signal handlers are put back even
@@ -204,6 +206,7 @@ def _restore(snapshot_path, state, neighbours, watching):
     for observer in watching:
         if type(observer).__name__ in stored:  # the interruption handler, say, may not have been there
             observer.restore(stored[type(observer).__name__])
+        observer.restore_fields(saved)
 
 
 def _finite(value):

@@ -9,7 +9,10 @@ z = 0) carrying, per particle:
 - ``plastic_strain`` eps_p and ``yield_stress`` (NaN where the particle never yields: sphref stores
   infinity there, which would swamp ParaView's colour ranges);
 - ``body`` (its number, in the order of the bodies in scene.toml) and ``fixed`` (1 for particles held
-  at zero velocity).
+  at zero velocity);
+- ``viscous_dissipation`` (J), the artificial viscosity's work on the pairs inside the particle's body
+  so far, half of each pair's to each member (:class:`sphref.run.measures.Measures`; absent from the
+  snapshots of a run made before sphref booked it).
 
 ``snapshots.pvd`` lists the ``.vtu`` files with their times. The ``.vtu`` files are written by meshio,
 an optional dependency (``pip install meshio``, or the extra ``vtk``) that also reads back what it writes. meshio
@@ -61,7 +64,7 @@ def point_fields(snapshot, rho0, c0):
         "yield_stress": np.where(np.isfinite(snapshot["sigma_y"]), snapshot["sigma_y"], np.nan),
         "body": snapshot["body"].astype(np.int32),
         "fixed": snapshot["fixed"].astype(np.uint8),  # VTK has no boolean arrays
-    }
+    } | ({"viscous_dissipation": snapshot["viscous_dissipation"]} if "viscous_dissipation" in snapshot else {})
 
 
 def write_collection(path, entries):

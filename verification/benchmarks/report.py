@@ -145,8 +145,13 @@ def rigid_wall_section(runs):
              "Sec. 4 scene's, this loss has no wall to be shared with: it is the projectile's alone (each body's "
              "own pairs) and the contact's (the pairs across the plane).", ""]
     table = []
+    falls, rises = [], []
     for viscosity in VISCOSITIES:
         cases = sorted(finished_cases(runs, BY_NAME[f"elastic-rigid-wall-{viscosity}"]).items(), reverse=True)
+        viscous = [energy_shares(summary)["viscous_work"] for _, (summary, _, _) in cases]
+        if len(viscous) > 1:
+            trend = " → ".join(f"{100 * share:.1f}" for share in viscous) + " %"
+            (falls if all(b < a for a, b in zip(viscous, viscous[1:])) else rises).append(f"{viscosity} ({trend})")
         previous = None
         for dx, (summary, _, _) in cases:
             initial = summary["energy"]["initial"]
@@ -166,6 +171,10 @@ def rigid_wall_section(runs):
                                  "between them", "left ringing", "artificial-stress work", "ledger residual", "intact",
                                  "wall time (s)"], table,
                                 [None, ".1f", ".4f", None, None, None, None, None, None, None, None, ".0f"]))
+    if falls:
+        lines += ["", f"The viscous share falls at every halving of dx with {', '.join(falls)}."]
+    if rises:
+        lines += ["", f"It does not fall at every halving with {', '.join(rises)}."]
     return lines + [""]
 
 

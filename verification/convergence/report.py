@@ -16,6 +16,8 @@ from verification.convergence.studies import SETUPS, STOPPED_BY_HAND
 from verification.record import markdown_table, new_figure, save_figure
 
 REFINEMENT = 2.0  # each resolution halves dx
+VISCOUS, PLASTIC = "viscous work / initial energy", "plastic work / initial energy"
+LOSS = "viscous + plastic work / initial energy"
 MIN_ORDER = 0.5  # below this observed order, or with an extrapolation farther than MAX_EXTRAPOLATION from
 MAX_EXTRAPOLATION = 0.1  # the finest value (relative), a monotone sequence is not called converged
 # The projectile of the finest elastic limit frame by frame, with each viscosity: drawn from the case's
@@ -61,8 +63,8 @@ def measures(summary):
         "coefficient of restitution": summary.get("coefficient_of_restitution") if summary.get("rebounded") else None,
         "turn-back time (ms)": None if summary.get("turn_back_time") is None else 1e3 * summary["turn_back_time"],
         "wall peak deflection (mm)": 1e3 * summary["measures"]["wall"]["peak_displacement"],
-        "viscous work / initial energy": energy["viscous_work"] / initial,
-        "plastic work / initial energy": energy["plastic_work"] / initial,
+        VISCOUS: energy["viscous_work"] / initial,
+        PLASTIC: energy["plastic_work"] / initial,
         "energy residual / initial energy": energy["residual_fraction"],
     }
     if "viscous_work_between_bodies" in summary:  # booked by cases run since it was; None where not finite
@@ -81,6 +83,7 @@ def measures(summary):
             f"plastic strain exceeded by 1 % of the {plastic}": m["plastic_strain_exceeded_by_1_percent"],
             f"plastic strain exceeded by 5 % of the {plastic}": m["plastic_strain_exceeded_by_5_percent"],
             f"mean plastic strain, {plastic}": m["mean_plastic_strain"],
+            LOSS: (energy["viscous_work"] + energy["plastic_work"]) / initial,
         }
     elif "peak_von_mises_stress" in summary["measures"]["wall"]:
         # in an elastic run, the yield stress below which the wall would yield somewhere, or over 1 % of it
@@ -241,9 +244,34 @@ def _summary_lines(setup, cases, table):
             verdict = (f"{result.note}; it changed by {result.last_change:+.3g} ({100 * relative:.1f} %) "
                        f"from {next_finest:g} to {finest:g} mm")
         lines.append(f"- {name}: {verdict}.")
+    lines += _split_lines(table, [case.dx * 1e3 for case in cases])
     intact = all(all(case.summary["intact"].values()) for case in cases)
     lines.append(f"- every body stayed in one piece in every case: {'yes' if intact else 'NO (see the table below)'}.")
     return lines + [""]
+
+
+def _split_lines(table, dx_mm):
+    """Where Π_ab and the plasticity trade the loss (at the finest halving their sum moves less than either
+    share, and the plastic share no less than at the halving before):
+    a bullet saying so, with the changes over the two finest halvings; none where the data do not show it."""
+    if not all(name in table for name in (VISCOUS, PLASTIC, LOSS)) or len(dx_mm) < 3:
+        return []
+    changes = {}
+    for name in (VISCOUS, PLASTIC, LOSS):
+        values = table[name][0][-3:]
+        if None in values:
+            return []
+        changes[name] = (values[1] - values[0], values[2] - values[1])
+    (viscous_coarse, viscous_fine), (plastic_coarse, plastic_fine) = changes[VISCOUS], changes[PLASTIC]
+    loss_coarse, loss_fine = changes[LOSS]
+    # a sum that moves less than either share means the two moved in opposite directions
+    if not (abs(loss_fine) < min(abs(viscous_fine), abs(plastic_fine)) and abs(plastic_fine) >= abs(plastic_coarse)):
+        return []
+    return [f"- why the plastic work does not converge: from {dx_mm[-3]:g} to {dx_mm[-2]:g} and from {dx_mm[-2]:g} to "
+            f"{dx_mm[-1]:g} mm its share changed by {plastic_coarse:+.3f} and {plastic_fine:+.3f}, the viscous share by "
+            f"{viscous_coarse:+.3f} and {viscous_fine:+.3f}, their sum by only {loss_coarse:+.3f} and {loss_fine:+.3f}. "
+            "The two trade the loss: at a coarser resolution the artificial viscosity takes work that the "
+            "plasticity does at a finer one, and the trade does not slow under refinement."]
 
 
 def _headlines(loaded):

@@ -269,7 +269,7 @@ def _split_lines(table, dx_mm):
         return []
     return [f"- why the plastic work does not converge: from {dx_mm[-3]:g} to {dx_mm[-2]:g} and from {dx_mm[-2]:g} to "
             f"{dx_mm[-1]:g} mm its share changed by {plastic_coarse:+.3f} and {plastic_fine:+.3f}, the viscous share by "
-            f"{viscous_coarse:+.3f} and {viscous_fine:+.3f}, their sum by only {loss_coarse:+.3f} and {loss_fine:+.3f}. "
+            f"{viscous_coarse:+.3f} and {viscous_fine:+.3f}, their sum by {loss_coarse:+.3f} and {loss_fine:+.3f}. "
             "The two trade the loss: at a coarser resolution the artificial viscosity takes work that the "
             "plasticity does at a finer one, and the trade does not slow under refinement."]
 

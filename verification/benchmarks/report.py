@@ -152,16 +152,14 @@ def rigid_wall_section(runs):
         if len(viscous) > 1:
             trend = " → ".join(f"{100 * share:.1f}" for share in viscous) + " %"
             (falls if all(b < a for a, b in zip(viscous, viscous[1:])) else rises).append(f"{viscosity} ({trend})")
-        previous = None
-        for dx, (summary, _, _) in cases:
+        for k, (dx, (summary, _, _)) in enumerate(cases):
             initial = summary["energy"]["initial"]
             shares = energy_shares(summary)
             inside = sum(m["viscous_dissipation"] for m in summary["measures"].values()) / initial
             ringing = sum(m["vibration_energy"] for m in summary["measures"].values()) / initial
-            order = "–" if previous is None else f"{math.log2(previous / shares['viscous_work']):.2f}"
-            previous = shares["viscous_work"]
+            order = "–" if k == 0 else f"{math.log2(viscous[k - 1] / viscous[k]):.2f}"
             table.append([viscosity, 1e3 * dx, summary.get("coefficient_of_restitution"),
-                          f"{100 * shares['viscous_work']:.1f} %", order, f"{100 * inside:.1f} %",
+                          f"{100 * viscous[k]:.1f} %", order, f"{100 * inside:.1f} %",
                           f"{100 * summary['viscous_work_between_bodies'] / initial:.1f} %", f"{100 * ringing:.1f} %",
                           f"{100 * shares['artificial_stress_work']:+.1f} %", f"{100 * shares['residual']:+.2f} %",
                           all(summary["intact"].values()), summary["wall_time_s"]])

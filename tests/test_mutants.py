@@ -38,6 +38,7 @@ CAUGHT_BY = {  # mutant: a (case, answer, field) that must catch it at fp64 and 
 }
 
 
+@pytest.mark.slow  # seven changed copies of sphref, each through the conformance suite at both profiles: a minute
 def test_a_handful_of_mutants_are_caught_where_expected_and_a_rounding_probe_passes():
     results = mutants.run([BY_NAME[name] for name in CAUGHT_BY], [BY_NAME["fused-approach-dot-product"]],
                           log=lambda line: None)

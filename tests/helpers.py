@@ -20,6 +20,10 @@ C0 = float(np.sqrt(K / RHO0))  # bulk sound speed of Eq. (10), both bodies
 
 # Coarse-run overrides: the 20 mm lattice of the paper scene, 184 particles.
 COARSE = ["simulation.resolution=0.02"]
+# With COARSE, plastic-projectile with a projectile that never yields (Y = 1e12 Pa), run until it has
+# rebounded and separated.
+ELASTIC_BOUNCE = ("materials.projectile.yield_stress=1e12", "simulation.end_time=0.03",
+                  "simulation.stop_when_separated=true")
 
 
 def _per_body(values, body):

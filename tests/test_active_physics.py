@@ -13,14 +13,12 @@ from sphref.scenes.scene_file import load_scene
 
 COARSE = ["simulation.resolution=0.02"]
 FIELDS = ("x", "v", "rho", "S", "eps_p", "sigma_y")
+IN_CONTACT = ("simulation.end_time=0.004", "simulation.skip_inactive_physics=true")
 
 
-def _final_states(scene_name, overrides):
-    states = {}
-    for skip in (True, False):
-        scene = load_scene(scene_name, [*COARSE, *overrides, f"simulation.skip_inactive_physics={str(skip).lower()}"])
-        states[skip] = run(scene)
-    return states[True], states[False]
+def _final_states(coarse_run, scene_name, overrides):
+    return tuple(coarse_run(scene_name, *overrides, f"simulation.skip_inactive_physics={skip}")
+                 for skip in ("true", "false"))
 
 
 @pytest.mark.parametrize("scene_name, overrides", [
@@ -28,8 +26,8 @@ def _final_states(scene_name, overrides):
     ("plastic-wall", ["simulation.end_time=0.004"]),  # elastic projectile, plastic updated-Lagrangian wall
     ("plastic-projectile", ["simulation.end_time=0.001", "simulation.alpha=0", "simulation.beta=0"]),  # no viscosity
 ], ids=["plastic-projectile", "plastic-wall", "no-viscosity"])
-def test_leaving_out_zero_terms_changes_no_result(scene_name, overrides):
-    skipping, computing_all = _final_states(scene_name, overrides)
+def test_leaving_out_zero_terms_changes_no_result(coarse_run, scene_name, overrides):
+    skipping, computing_all = _final_states(coarse_run, scene_name, overrides)
     for name in FIELDS:
         a, b = getattr(skipping.particles, name), getattr(computing_all.particles, name)
         finite = np.isfinite(b)
@@ -41,16 +39,16 @@ def test_leaving_out_zero_terms_changes_no_result(scene_name, overrides):
                                                                  rel=1e-10, abs=1e-9), term
 
 
-def _artificial_stress_terms(end_time):
+def _artificial_stress_terms(coarse_run, end_time):
     """The artificial-stress pair term of the plastic-projectile scene at ``end_time``, on the tensile
     subset (as the solver takes it) and on every pair."""
     from sphref.physics.equations import artificial_stress, artificial_stress_pair_term, pressure, stress_tensor
     from sphref.physics.integrator import RateSettings
     from sphref.physics.neighbours import NeighbourList
 
-    scene = load_scene("plastic-projectile", [*COARSE, f"simulation.end_time={end_time}"])
-    p = run(scene).particles
-    settings = RateSettings.from_scene(scene.simulation, p)
+    overrides = [f"simulation.end_time={end_time}", "simulation.skip_inactive_physics=true"]
+    p = coarse_run("plastic-projectile", *overrides).particles
+    settings = RateSettings.from_scene(load_scene("plastic-projectile", [*COARSE, *overrides]).simulation, p)
     pairs = NeighbourList.for_particles(p, skin=0.0).pairs(p.x)
     sigma = stress_tensor(pressure(p.rho, p.rho0, p.c0), p.S)
     R = artificial_stress(sigma, p.rho, settings.artificial_stress_epsilon, p.dim)
@@ -61,10 +59,10 @@ def _artificial_stress_terms(end_time):
 
 @pytest.mark.parametrize("end_time, few_in_tension", [(0.0008, True), (0.004, False)],
                          ids=["first-contact", "in-contact"])
-def test_the_artificial_stress_is_left_out_only_where_nothing_is_in_tension(end_time, few_in_tension):
+def test_the_artificial_stress_is_left_out_only_where_nothing_is_in_tension(coarse_run, end_time, few_in_tension):
     # just after first contact few pairs have a member in tension and only those are computed; later most
     # have, and then every pair is (a subset would cost more); either way the term is the same
-    pairs, subset, everywhere = _artificial_stress_terms(end_time)
+    pairs, subset, everywhere = _artificial_stress_terms(coarse_run, end_time)
     if few_in_tension:
         assert 0 < len(subset.where) <= TENSILE_SUBSET_LIMIT * len(pairs.i)
     else:
@@ -89,8 +87,8 @@ def test_the_summary_lists_the_active_physics():
                        "skip_inactive_physics": True}
 
 
-def test_the_summary_times_each_part_of_the_step():
-    summary = run(load_scene("plastic-projectile", [*COARSE, "simulation.end_time=0.002"])).summary
+def test_the_summary_times_each_part_of_the_step(coarse_run):
+    summary = coarse_run("plastic-projectile", *IN_CONTACT).summary  # every part of the step is at work in it
     parts = summary["time_per_part"]
     assert {"neighbour search", "momentum, Eq. (6)", "continuity, Eq. (3)", "stress rate, Eqs. (7)-(9)",
             "plasticity, Eqs. (12)-(16)", "total-Lagrangian bodies", "artificial stress",

@@ -5,7 +5,6 @@ import pytest
 
 from sphref.physics.plasticity import von_mises_stress
 from sphref.run import diagnostics, health, observers
-from sphref.run.simulation import run
 from sphref.scenes.particles import build_particles
 from sphref.scenes.scene_file import SceneError, load_scene
 
@@ -115,9 +114,8 @@ def test_plastic_strain_exceeded_is_a_mass_quantile():
 
 
 @pytest.fixture(scope="module")
-def coarse_plastic_run():
-    return run(load_scene("plastic-projectile", ["simulation.resolution=0.02", "simulation.end_time=0.0075",
-                                                 "materials.projectile.yield_stress=1e6"]))
+def coarse_plastic_run(coarse_run):
+    return coarse_run("plastic-projectile")  # Y = 5 MPa, H = 0 in the projectile; to the end time
 
 
 def test_measures_of_a_coarse_plastic_run(coarse_plastic_run):
@@ -136,11 +134,11 @@ def test_measures_of_a_coarse_plastic_run(coarse_plastic_run):
 def test_peak_von_mises_stress_is_a_running_maximum(coarse_plastic_run):
     s, p = coarse_plastic_run.summary, coarse_plastic_run.particles
     projectile, wall = s["measures"]["projectile"], s["measures"]["wall"]
-    # the projectile yielded without hardening: the radial return caps its stress at Y = 1e6 Pa
-    assert projectile["peak_von_mises_stress"] == pytest.approx(1e6, rel=1e-9)
+    # the projectile yielded without hardening: the radial return caps its stress at Y = 5e6 Pa
+    assert projectile["peak_von_mises_stress"] == pytest.approx(5e6, rel=1e-9)
     # the elastic wall carries far more, and its peak over the run exceeds what it carries at the end
     final = von_mises_stress(p.S[p.body_mask("wall") & ~p.fixed]).max()
-    assert wall["peak_von_mises_stress"] > 1.5 * final > 1e6
+    assert wall["peak_von_mises_stress"] > 1.5 * final > 5e6
     assert (wall["peak_von_mises_stress"] >= wall["peak_von_mises_stress_exceeded_by_1_percent"]
             >= wall["peak_von_mises_stress_exceeded_by_5_percent"] > 0)
     # the projectile turns back after it first touches the wall and before it leaves it

@@ -44,9 +44,9 @@ def _used_kilobytes(disk):
     return (usage.f_blocks - usage.f_bfree) * usage.f_frsize // 1024
 
 
-def test_a_run_onto_a_full_disk_leaves_the_old_run_and_nothing_else(small_disk, capsys):
+def test_a_run_onto_a_full_disk_leaves_the_old_run_and_nothing_else(small_disk, copy_of_a_run, capsys):
     disk, remount = small_disk
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run"]) == 0
+    copy_of_a_run(disk / "run", *TINY)
     before = file_tree(disk)
     remount(f"size={_used_kilobytes(disk) + 100}k")  # room for the scene and a snapshot or two, not for a run
     assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run", "--overwrite"]) == 2
@@ -56,9 +56,9 @@ def test_a_run_onto_a_full_disk_leaves_the_old_run_and_nothing_else(small_disk, 
     assert file_tree(disk) == before
 
 
-def test_rates_onto_a_full_disk_leaves_no_temporary_file(small_disk, capsys):
+def test_rates_onto_a_full_disk_leaves_no_temporary_file(small_disk, copy_of_a_run, capsys):
     disk, remount = small_disk
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run"]) == 0
+    copy_of_a_run(disk / "run", *TINY)
     before = file_tree(disk)
     remount(f"size={_used_kilobytes(disk) + 8}k")
     assert cli.main(["rates", "run/snapshots/snapshot_00003.npz", "--out", "rates.npz"]) == 2
@@ -66,9 +66,9 @@ def test_rates_onto_a_full_disk_leaves_no_temporary_file(small_disk, capsys):
     assert file_tree(disk) == before
 
 
-def test_every_command_on_a_read_only_filesystem_is_one_line(small_disk, capsys, monkeypatch):
+def test_every_command_on_a_read_only_filesystem_is_one_line(small_disk, copy_of_a_run, capsys, monkeypatch):
     disk, remount = small_disk
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run"]) == 0
+    copy_of_a_run(disk / "run", *TINY)
     summary = disk / "run" / "summary.json"
     summary.write_text(json.dumps(json.loads(summary.read_text()) | {"status": "interrupted"}))
     before = file_tree(disk)
@@ -87,8 +87,8 @@ def test_every_command_on_a_read_only_filesystem_is_one_line(small_disk, capsys,
     assert file_tree(disk) == before
 
 
-def test_a_full_disk_mid_run_is_one_line_and_leaves_nothing(in_tmp, capsys, monkeypatch):
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run"]) == 0
+def test_a_full_disk_mid_run_is_one_line_and_leaves_nothing(in_tmp, copy_of_a_run, capsys, monkeypatch):
+    copy_of_a_run(in_tmp / "run", *TINY)
     before = file_tree(in_tmp)
     real_savez, written = np.savez, []
 

@@ -30,8 +30,8 @@ def _run_at_1e200_m_per_s(tmp_path):
 
 
 @pytest.mark.parametrize("scene_name", ["plastic-projectile", "plastic-wall"])
-def test_the_built_in_scenes_run_without_a_warning(scene_name):
-    summary = _run(scene_name, []).summary
+def test_the_built_in_scenes_run_without_a_warning(coarse_run, scene_name):
+    summary = coarse_run(scene_name).summary  # to the scene's end time: a warning may come late
     assert summary["status"] == "completed" and summary["warnings"] == []
 
 
@@ -55,20 +55,25 @@ def test_a_projectile_that_does_not_rebound_has_no_restitution():
     assert summary["separated"] and not summary["rebounded"]
     assert summary["coefficient_of_restitution"] is None
     assert summary["no_restitution_because"] == "the projectile did not rebound: it went on through"
-    at_rest = _run("plastic-projectile", ["bodies.projectile.velocity=[0.0, 0.0]", "simulation.end_time=0.001"]).summary
+    at_rest = _run("plastic-projectile", ["bodies.projectile.velocity=[0.0, 0.0]", "simulation.end_time=1e-4"]).summary
     assert at_rest["coefficient_of_restitution"] is None
     assert at_rest["no_restitution_because"] == "the projectile had no initial speed"
 
 
-@pytest.mark.parametrize("limit, expected", [
-    ("simulation.health_energy_residual=1e-6", r"energy residual [-+][0-9.e-]+ % of the initial energy \(limit 0.0001 %"),
-    ("simulation.health_density_ratio=1.01", r"density 1.0[0-9]+ times its reference value .* particle \d+ of body"),
-    ("simulation.health_speed_ratio=1.01", r"speed 10[0-9.]+ m/s, 1.0[1-9][0-9]* times the fastest initial speed"),
+@pytest.mark.parametrize("limit, expected, warned_until", [
+    ("simulation.health_energy_residual=1e-6", r"energy residual [-+][0-9.e-]+ % of the initial energy \(limit 0.0001 %",
+     0.0015),
+    ("simulation.health_density_ratio=1.01", r"density 1.0[0-9]+ times its reference value .* particle \d+ of body",
+     0.0015),
+    ("simulation.health_speed_ratio=1.01", r"speed 10[0-9.]+ m/s, 1.0[1-9][0-9]* times the fastest initial speed",
+     0.003),
 ])
-def test_a_tight_limit_warns_and_with_health_action_stop_it_stops(limit, expected):
+def test_a_tight_limit_warns_and_with_health_action_stop_it_stops(limit, expected, warned_until):
     # a free block in place of the wall: its impact compresses both bodies by a few per cent and
-    # throws the block's leading particles a little faster than the projectile came in
-    warned = _run("plastic-projectile", [*FREE_BLOCK, limit]).summary
+    # throws the block's leading particles a little faster than the projectile came in. The limits
+    # trip at 0.80, 0.82 and 2.06 ms; the run that warns goes on for most of a millisecond more, over
+    # which the warning must not be repeated.
+    warned = _run("plastic-projectile", [*FREE_BLOCK, limit, f"simulation.end_time={warned_until}"]).summary
     assert warned["status"] == "completed"
     assert len(warned["warnings"]) == 1 and re.search(expected, warned["warnings"][0]), warned["warnings"]
     with pytest.raises(SimulationError, match=expected):

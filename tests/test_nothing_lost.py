@@ -26,9 +26,8 @@ def _user_directory(path):
 
 
 @pytest.fixture
-def old_run(in_tmp):
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "runs/old"]) == 0
-    return in_tmp / "runs" / "old"
+def old_run(copy_of_a_run, in_tmp):
+    return copy_of_a_run(in_tmp / "runs" / "old", *TINY)
 
 
 def test_overwrite_keeps_a_directory_sphref_did_not_write(in_tmp, capsys):

@@ -60,11 +60,9 @@ def test_a_scene_beyond_the_memory_it_can_get_is_one_line(in_tmp):
 
 
 @pytest.fixture(scope="module")
-def snapshot(tmp_path_factory):
+def snapshot(copy_of_a_run, tmp_path_factory):
     """A state file: the last snapshot of a short run."""
-    directory = tmp_path_factory.mktemp("run")
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", str(directory / "run")]) == 0
-    return directory / "run" / "snapshots" / "snapshot_00002.npz"
+    return copy_of_a_run(tmp_path_factory.mktemp("run") / "run", *TINY) / "snapshots" / "snapshot_00002.npz"
 
 
 def _spoiled(snapshot, directory, **changes):
@@ -143,9 +141,8 @@ def test_a_fifo_as_scene_file_is_refused_without_being_read(in_tmp, capsys):
     (["compare", "{a}", "{a}", "--json", "{taken}"], "--json"),
     (["rates", "{a}", "--out", "{taken}"], "--out"),
 ])
-def test_a_refused_output_file_names_its_own_option(in_tmp, capsys, command, flag):
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run"]) == 0
-    capsys.readouterr()
+def test_a_refused_output_file_names_its_own_option(in_tmp, copy_of_a_run, capsys, command, flag):
+    copy_of_a_run(in_tmp / "run", *TINY)
     (in_tmp / "taken.txt").write_text("mine")
     snapshot = "run/snapshots/snapshot_00000.npz"
     assert cli.main([part.format(a=snapshot, taken="taken.txt") for part in command]) == 2

@@ -16,13 +16,12 @@ SCENE = ["--set", "simulation.resolution=0.02", "--set", "simulation.end_time=3e
 
 
 @pytest.fixture
-def interrupted(in_tmp, capsys):
+def interrupted(copy_of_a_run, in_tmp):
     """A run that looks interrupted after its third snapshot (its summary says so): resumable."""
-    assert cli.main(["run", "plastic-projectile", *SCENE, "--out", "cut"]) == 0
-    summary_path = in_tmp / "cut" / "summary.json"
+    cut = copy_of_a_run(in_tmp / "cut", *SCENE)
+    summary_path = cut / "summary.json"
     summary_path.write_text(json.dumps(json.loads(summary_path.read_text()) | {"status": "interrupted"}))
-    capsys.readouterr()
-    return in_tmp / "cut"
+    return cut
 
 
 def test_an_untouched_interrupted_run_resumes(interrupted):

@@ -1,7 +1,8 @@
 """Short runs of the paper scene on the 20 mm lattice (184 particles): contact, separation, energy.
 
-Never the 10 mm scene to its end time. The longest run here (through contact and separation, about
-2700 steps) takes a few seconds.
+Never the 10 mm scene to its end time. The longest runs, the 20 mm scene to its end time (about 2400
+steps) and the bounce of a projectile that does not yield, are made once for the whole suite
+(tests/conftest.py).
 """
 
 import math
@@ -17,7 +18,7 @@ from sphref.run.simulation import run
 from sphref.scenes.particles import build_particles
 from sphref.scenes.scene_file import apply_overrides, load_scene, read_raw_scene, scene_from_dict
 
-from helpers import COARSE, build_cloud, rate_settings, rates_of
+from helpers import COARSE, ELASTIC_BOUNCE, build_cloud, rate_settings, rates_of
 
 DX = 0.02
 H = 1.3 * DX  # smoothing length of the hand-built clouds (tests/helpers.py)
@@ -107,10 +108,11 @@ def test_time_step_of_the_initial_scene():
 
 
 @pytest.fixture(scope="module")
-def bounce():
-    scene = load_scene("plastic-projectile", COARSE + ["simulation.stop_when_separated=true"])
-    initial = build_particles(scene)
-    return scene, initial, run(scene)
+def bounce(coarse_run):
+    """The scene to its end time: contact, rebound and 4.3 ms of flight after the last contact (a run other
+    modules read too)."""
+    scene = load_scene("plastic-projectile", COARSE)
+    return scene, build_particles(scene), coarse_run("plastic-projectile")
 
 
 def test_coarse_run_separates_with_a_plausible_restitution(bounce):
@@ -130,9 +132,10 @@ def test_coarse_run_separates_with_a_plausible_restitution(bounce):
     assert result.history["vx_projectile"][0] == -100.0 and result.history["vx_projectile"][-1] > 0
 
 
-def test_coarse_run_stops_once_separated_for_good(bounce):
-    scene, initial, result = bounce
-    s, sim = result.summary, scene.simulation
+def test_coarse_run_stops_once_separated_for_good(coarse_run):
+    # the bounce of a projectile that does not yield, which other modules read too
+    s = coarse_run("plastic-projectile", *ELASTIC_BOUNCE).summary
+    sim = load_scene("plastic-projectile", [*COARSE, *ELASTIC_BOUNCE]).simulation
     assert s["time"] < sim.end_time
     out_of_contact = s["time"] - s["last_contact_time"]
     assert sim.separation_hold <= out_of_contact <= sim.separation_hold + s["dt_max"]
@@ -173,7 +176,7 @@ def test_coarse_run_energy_ledger(bounce):
     assert h["plastic_work"][-1] > 0.0
     rebuilt = E0 + h["artificial_stress_work"] + h["hourglass_work"] - h["kinetic"] - h["elastic"] - h["plastic_work"] - h["viscous_work"]
     np.testing.assert_allclose(h["residual"], rebuilt, rtol=0, atol=1e-9 * E0)
-    # measured: residual -2.9 % of the initial energy at separation (viscous work 49 %, plastic 6 %)
+    # measured: residual +0.03 % of the initial energy at the end time (viscous work 43 %, plastic 7 %)
     assert abs(energy["residual_fraction"]) < 0.05
     assert np.max(np.abs(h["residual"])) < 0.05 * E0
 

@@ -4,6 +4,7 @@ SIGTERM and SIGKILL leave either the previous complete run or a consistent new o
 import json
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -31,10 +32,8 @@ def _one_error_line(capsys):
     return err[0]
 
 
-def test_an_existing_run_is_refused_and_kept(in_tmp, capsys):
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "old"]) == 0
-    before = _files(in_tmp / "old")
-    capsys.readouterr()
+def test_an_existing_run_is_refused_and_kept(in_tmp, copy_of_a_run, capsys):
+    before = _files(copy_of_a_run(in_tmp / "old", *TINY))
     assert cli.main(["run", "plastic-projectile", *TINY, "--out", "old"]) == 2
     assert "'old' already holds files: pass --overwrite" in _one_error_line(capsys)
     # a scene refused even with --overwrite (the bodies overlap) touches nothing either
@@ -135,9 +134,8 @@ def test_sigint_and_sigterm_end_a_run_cleanly(in_tmp, signal_number, exit_status
     assert (in_tmp / "run" / "frames.png").is_file() and not (in_tmp / "run.running").exists()
 
 
-def test_sigkill_leaves_the_previous_run_whole(in_tmp):
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run"]) == 0
-    before = _files(in_tmp / "run")
+def test_sigkill_leaves_the_previous_run_whole(in_tmp, copy_of_a_run):
+    before = _files(copy_of_a_run(in_tmp / "run", *TINY))
     process = _start("run", "--overwrite")
     _wait_for_snapshots(in_tmp / "run.running", 2, process)
     process.kill()
@@ -182,27 +180,26 @@ def test_an_interrupted_run_resumes_bit_for_bit(in_tmp, capsys):
     assert "holds a run that ended by itself (status completed): nothing to resume" in _one_error_line(capsys)
 
 
-def test_every_observer_state_survives_a_snapshot(tmp_path):
-    # a coarse run gives each observer a state worth keeping; a fresh observer restored from the
-    # snapshot's run_state must hold the same
+def test_every_observer_state_survives_a_snapshot(coarse_run, tmp_path):
+    # a coarse run gives each observer a state worth keeping (at 6 ms the projectile has turned back
+    # and is still in contact); a fresh observer restored from the snapshot's run_state must hold the
+    # same. The observers write in the run's directory, so they get a copy of the shared one.
     from sphref.run import health, measures, progress, records
     from sphref.run.health import Health
-    from sphref.run.simulation import run
     from sphref.scenes.particles import build_particles
     from sphref.scenes.scene_file import load_scene
 
-    scene = load_scene("plastic-projectile", ["simulation.resolution=0.02", "simulation.end_time=0.003",
-                                              "materials.projectile.yield_stress=1e5"])
-    run(scene, out_dir=tmp_path)
-    last = io.list_snapshots(tmp_path / "snapshots")[-1]
-    stored = io.read_run_state(last)
+    scene = load_scene("plastic-projectile", ["simulation.resolution=0.02"])
+    run_dir = shutil.copytree(coarse_run("plastic-projectile").out_dir, tmp_path / "run")
+    at_6_ms = io.list_snapshots(run_dir / "snapshots")[6]
+    stored = io.read_run_state(at_6_ms)
     p = build_particles(scene)
-    history = records.History(p, tmp_path, 1e-4, resuming=True)
+    history = records.History(p, run_dir, 1e-4, resuming=True)
     integrity = health.Integrity(p, 1e-3)
     fresh = [measures.Contact(p, scene.simulation), history, integrity, Health(p, scene.simulation, history, integrity),
              measures.Measures(p), progress.StepStatistics(),
-             records.Snapshots(tmp_path, 1e-3, dict, settings=None, observer_fields=dict)]
-    snapshot = io.read_snapshot(last)
+             records.Snapshots(run_dir, 1e-3, dict, settings=None, observer_fields=dict)]
+    snapshot = io.read_snapshot(at_6_ms)
     for observer in fresh:
         observer.restore_fields(snapshot)
         for name, array in observer.snapshot_fields().items():  # the per-particle maps a snapshot holds

@@ -53,42 +53,43 @@ def _inside(reference, directory):
     return directory is not None and (ROOT / directory / reference).resolve().is_relative_to(ROOT)
 
 
-def outside_references(text, documents, directory=None):
+def outside_references(text, document_names, directory=None):
     """(line number, reference) of every reference to something outside the repository in ``text``;
-    ``documents`` are the repository's file paths as strings, against which a cited .md is looked up;
+    ``document_names`` are the names of the repository's files, against which a cited .md is looked up;
     ``directory`` is that of the file, from which a ``../`` reference (docs/ linking to ../notebooks/,
     say) may stay inside the repository."""
     found = []
     for number, line in enumerate(text.splitlines(), start=1):
         found += [(number, match.group()) for match in OUTSIDE_REFERENCES.finditer(line)
                   if not (match.group().startswith("../") and _inside(match.group(), directory))]
-        found += [(number, name) for name in MARKDOWN_DOCUMENT.findall(line)
-                  if Path(name).name not in {Path(document).name for document in documents}]
+        if ".md" in line:  # in every match; the pattern itself is slow on the many lines without one
+            found += [(number, name) for name in MARKDOWN_DOCUMENT.findall(line)
+                      if Path(name).name not in document_names]
     return found
 
 
 def test_the_patterns_find_what_they_are_for():
-    documents = ["README.md", "docs/modelling.md", "verification/paper/REPORT.md"]
+    document_names = {"README.md", "modelling.md", "REPORT.md"}
     # built from parts, so that this file does not itself hold the references it tests for
     number, note, beside = 12, "NOTES", "../" + "elsewhere/notes"
     for reference in (f"see {note}.md", f"Table 1 wall, {note} item {number}", f"in {beside}",
                       f"fixes issue {number}", f"see Issue #{number}", f"github.com/owner/repo/issues/{number}",
                       f"merged in /pull/{number}", "as docs/other" + ".md says"):
-        assert outside_references(reference, documents), reference
-    assert outside_references("see ../" + "../elsewhere/", documents, Path("docs"))
-    assert not outside_references("see [the course](../notebooks/README.md)", documents, Path("docs"))
+        assert outside_references(reference, document_names), reference
+    assert outside_references("see ../" + "../elsewhere/", document_names, Path("docs"))
+    assert not outside_references("see [the course](../notebooks/README.md)", document_names, Path("docs"))
     for innocent in ("decision 14 of docs/modelling.md", "its REPORT.md", "DIR/REPORT.md",
                      "see [the paper](verification/paper/REPORT.md)",
                      "no issue here", "issues with the clamp", "pull 3 rows", "Table 1 wall, item 3 of the list",
                      "cd ../main"):
-        assert not outside_references(innocent, documents), innocent
+        assert not outside_references(innocent, document_names), innocent
 
 
 def test_no_file_refers_to_anything_outside_the_repository():
     files = repository_files()
     assert Path("README.md") in files and Path("sphref/cli.py") in files  # the listing found the checkout
-    documents = [str(path) for path in files]
+    document_names = {path.name for path in files}
     found = [f"{path}:{number}: {reference}" for path in files
              if (text := text_of(path)) is not None
-             for number, reference in outside_references(text, documents, path.parent)]
+             for number, reference in outside_references(text, document_names, path.parent)]
     assert not found, "references to something outside the repository:\n" + "\n".join(found)

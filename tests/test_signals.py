@@ -37,8 +37,8 @@ def _sphref(*args, cwd, python_options=()):
 
 
 @pytest.mark.parametrize("signal_number, exit_status", SIGNALS)
-def test_a_signal_while_loading_ends_quietly_and_keeps_the_old_run(in_tmp, signal_number, exit_status):
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", "run"]) == 0
+def test_a_signal_while_loading_ends_quietly_and_keeps_the_old_run(in_tmp, copy_of_a_run, signal_number, exit_status):
+    copy_of_a_run(in_tmp / "run", *TINY)
     before = file_tree(in_tmp)
     # -X importtime writes a line to stderr as each module is loaded: the signal goes at a random one
     # of those that sphref.cli loads, once sphref.run.stopping (its handler) is in place

@@ -58,10 +58,8 @@ def run_with_vtk(tmp_path_factory):
 
 
 @pytest.fixture
-def tiny_run(in_tmp):
-    out = in_tmp / "run"
-    assert cli.main(["run", "plastic-projectile", *TINY, "--out", str(out), "--quiet"]) == 0
-    return out
+def tiny_run(copy_of_a_run, in_tmp):
+    return copy_of_a_run(in_tmp / "run", *TINY, "--quiet")
 
 
 def test_run_with_vtk_writes_one_vtu_per_snapshot_and_a_collection(run_with_vtk):
@@ -187,8 +185,8 @@ def test_without_meshio_the_error_is_one_line_and_nothing_is_written(tiny_run, m
 
 def test_a_resumed_run_rewrites_its_export_to_its_end(in_tmp, capsys):
     meshio_or_skip()
-    scene = ["--set", "simulation.resolution=0.02", "--set", "simulation.end_time=0.004",
-             "--set", "simulation.snapshot_interval=2e-4", "--quiet"]
+    scene = ["--set", "simulation.resolution=0.02", "--set", "simulation.end_time=0.002",
+             "--set", "simulation.snapshot_interval=1e-4", "--quiet"]
     checkout = str(Path(cli.__file__).resolve().parents[1])
     process = subprocess.Popen([sys.executable, "-m", "sphref.cli", "run", "plastic-projectile", *scene, "--vtk",
                                 "--out", "cut"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -208,4 +206,4 @@ def test_a_resumed_run_rewrites_its_export_to_its_end(in_tmp, capsys):
     resumed = collection_entries(in_tmp / "cut" / "vtk" / COLLECTION_NAME)
     assert len(resumed) == len(io.list_snapshots(in_tmp / "cut" / "snapshots")) == 21
     assert resumed[: len(interrupted)] == interrupted
-    assert resumed[-1][0] == pytest.approx(0.004)
+    assert resumed[-1][0] == pytest.approx(0.002)

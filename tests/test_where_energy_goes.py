@@ -6,7 +6,7 @@ snapshot, the first particle by particle), and the energy each body holds beyond
 import numpy as np
 import pytest
 
-from helpers import COARSE, DX, build_cloud, lattice, rates_of
+from helpers import COARSE, DX, ELASTIC_BOUNCE, build_cloud, lattice, rates_of
 from sphref.files import io
 from sphref.run import diagnostics, simulation
 from sphref.scenes.scene_file import load_scene
@@ -15,17 +15,22 @@ IMPACT = [*COARSE, "simulation.end_time=0.006"]  # 20 mm, through first contact 
 
 
 @pytest.mark.parametrize("wall", ["total-lagrangian", "updated-lagrangian"])
-def test_the_viscous_work_inside_each_body_and_between_them_adds_up_to_the_ledgers(wall):
-    summary = simulation.run(load_scene("plastic-projectile", [*IMPACT, f'bodies.wall.formulation="{wall}"'])).summary
+def test_the_viscous_work_inside_each_body_and_between_them_adds_up_to_the_ledgers(coarse_run, wall):
+    if wall == "total-lagrangian":  # the scene's own wall: its run to the end time, which other modules share
+        summary = coarse_run("plastic-projectile").summary
+    else:
+        scene = load_scene("plastic-projectile", [*IMPACT, f'bodies.wall.formulation="{wall}"'])
+        summary = simulation.run(scene).summary
     inside = {name: measures["viscous_dissipation"] for name, measures in summary["measures"].items()}
     between, total = summary["viscous_work_between_bodies"], summary["energy"]["viscous_work"]
     assert sum(inside.values()) + between == pytest.approx(total, rel=1e-12)
     assert min(inside["wall"], inside["projectile"], between) > 0.01 * total  # each part is booked where it is done
 
 
-def test_every_snapshot_maps_the_viscous_work_inside_the_bodies_particle_by_particle(tmp_path):
-    summary = simulation.run(load_scene("plastic-projectile", IMPACT), out_dir=tmp_path).summary
-    first, *_, last = (io.read_snapshot(path) for path in io.list_snapshots(tmp_path / "snapshots"))
+def test_every_snapshot_maps_the_viscous_work_inside_the_bodies_particle_by_particle(coarse_run):
+    impact = coarse_run("plastic-projectile")  # the last snapshot is at the end time, as the summary
+    summary = impact.summary
+    first, *_, last = (io.read_snapshot(path) for path in io.list_snapshots(impact.out_dir / "snapshots"))
     assert not first["viscous_dissipation"].any()  # nothing done at t = 0
     for number, name in enumerate(last["body_names"]):
         booked = last["viscous_dissipation"][last["body"] == number]
@@ -61,10 +66,9 @@ def test_a_body_in_rigid_motion_holds_no_vibration_energy_and_one_that_deforms_h
     assert diagnostics.vibration_energy(deforming, mask) == pytest.approx(mode, rel=1e-12)
 
 
-def test_after_the_bodies_part_the_energy_left_ringing_and_taken_by_the_viscosity_account_for_the_lost_rebound():
-    summary = simulation.run(load_scene("plastic-projectile", [
-        *COARSE, "materials.projectile.yield_stress=1e12", "simulation.end_time=0.03",
-        "simulation.stop_when_separated=true"])).summary
+def test_after_the_bodies_part_the_energy_left_ringing_and_taken_by_the_viscosity_account_for_the_lost_rebound(
+        coarse_run):
+    summary = coarse_run("plastic-projectile", *ELASTIC_BOUNCE).summary
     energy, cor = summary["energy"], summary["coefficient_of_restitution"]
     ringing = sum(measures["vibration_energy"] for measures in summary["measures"].values())
     rebound = cor**2 * energy["initial"]  # the projectile's kinetic energy of translation: all of E0 was that

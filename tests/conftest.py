@@ -1,6 +1,6 @@
 """Shared fixtures of the fast test suite.
 
-The suite must stay fast (well under three minutes on two cores) and must never run a paper scene at
+The suite must stay fast (about five minutes on two cores, README) and must never run a paper scene at
 10 mm to its end time: runs use the 20 mm lattice (184 particles) and short end times.
 
 Hand-made particle clouds are built with :func:`make_particles`, a session-scoped factory fixture, so
